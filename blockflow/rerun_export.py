@@ -294,7 +294,7 @@ def _blueprint(views: Sequence[View], queries: dict[str, str], span: tuple[int, 
         layout,
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(state="collapsed", timeline=TIMELINE, play_state="paused"),
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE),
         auto_views=False,
     )
 

@@ -341,9 +341,10 @@ def _screenshots(rrd: Path, shot: Path):
         except subprocess.TimeoutExpired:
             pytest.skip("the headless Rerun viewer did not finish within 120 s")
         if not shot.is_file():
-            log = (res.stderr + res.stdout)[-600:]
-            graphics = ("adapter", "vulkan", "wgpu", "graphics", "display")
-            if "Headless viewer running" not in log and any(g in log.lower() for g in graphics):
+            full = res.stderr + res.stdout
+            log = full[-600:]
+            graphics = ("adapter", "vulkan", "wgpu", "graphics", "display", "render context")
+            if "Headless viewer running" not in full and any(g in full.lower() for g in graphics):
                 pytest.skip(
                     "the headless Rerun viewer cannot render here (no Vulkan adapter?): "
                     "install Debian's mesa-vulkan-drivers (.ci/install-viewer.sh); "
