@@ -284,6 +284,7 @@ def _ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
             t_eval=t_eval,
             events=events or None,
         )
+        _as_arrays(sol, y.size)
         if sol.t.size and sol.t[0] == t:
             sol.y[:, 0] = y  # BDF's dense output at t0 can be an ulp off the initial state
         if sol.status == -1:
@@ -323,6 +324,13 @@ def _ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
                 mask[-1] = False
             rec.add(sol.t[mask], sol.y.T[mask])
         return _final_state(sol, tb, model, exp, y, atol)
+
+
+def _as_arrays(sol, n_states: int) -> None:
+    """solve_ivp returns ``t`` and ``y`` as empty *lists* when no ``t_eval`` point was reached
+    (a terminal event before the next print sample): make them arrays of the usual shapes."""
+    sol.t = np.asarray(sol.t, dtype=float).reshape(-1)
+    sol.y = np.asarray(sol.y, dtype=float).reshape(n_states, sol.t.size)
 
 
 def _final_state(sol, tb, model, exp, y, atol):

@@ -25,6 +25,9 @@ class FrictionMass(Block):
       while the net force pushes into the stop (or pulls away by less than ``Fs``);
     - held at a stop, the net force pulls away by more than ``Fs``: sliding away.
 
+    Without dry friction (``Fc = Fs = 0``) nothing sticks: ``friction: events`` is then the
+    plain viscous law, with no stick-slip events (one phase, 1).
+
     Options without events: ``friction: smooth`` uses ``cv v + Fc tanh(v / v_eps)`` (no
     stiction); ``stops: elastic`` adds a push-only contact force
     ``max(kc (xmin - x) - cc v, 0)`` below ``xmin`` (and its mirror above ``xmax``).

@@ -18,7 +18,8 @@ class SpoolMass(Block):
     sliding:  m dv/dt = Fa - cv v -/+ Fc,   dx/dt = v;   stuck / held at a stop:  v = 0, x fixed
     State events: halt (v = 0), breakaway (``|Fa| > Fs``), stop hit (``x = xmin / xmax``,
     ``v = 0``), stop release (net force pulls away by more than ``Fs``).  ``friction: smooth``
-    (``Fc tanh(v / v_eps)``) and ``stops: elastic`` (push-only contact spring-damper) have none.
+    (``Fc tanh(v / v_eps)``) and ``stops: elastic`` (push-only contact spring-damper) have none;
+    neither has ``friction: events`` with no dry friction (``Fc = Fs = 0``: nothing sticks).
 
     Sign convention
     ---------------

@@ -117,21 +117,29 @@ def _contact(v, x, xmin, xmax, kc, cc):
     return 0.0
 
 
+def _sticks(friction, Fc, Fs) -> bool:
+    """Exact stick-slip needs dry friction: without it (Fc = Fs = 0) a mass at rest under zero
+    force would sit exactly on its breakaway threshold, and event friction is then the plain
+    viscous law, integrated without events."""
+    return friction == _EVENTS_FRICTION and (Fc > 0.0 or Fs > 0.0)
+
+
 def _friction(v, phase, cv, Fc, friction, v_eps):
     if friction == _SMOOTH:
         return cv * v + Fc * math.tanh(v / v_eps)
     return cv * v + (Fc if phase == SLIDE_POS else -Fc)
 
 
-def _settle(x, fa, Fs, friction, stops, xmin, xmax):
+def _settle(x, fa, Fc, Fs, friction, stops, xmin, xmax):
     """The phase of a mass at rest (v = 0) at ``x`` under the net applied force ``fa``."""
-    hold = Fs if friction == _EVENTS_FRICTION else 0.0
+    sticks = _sticks(friction, Fc, Fs)
+    hold = Fs if sticks else 0.0
     if stops == _IDEAL:
         if x <= xmin and fa <= hold:
             return AT_LOWER
         if x >= xmax and -fa <= hold:
             return AT_UPPER
-    if friction == _SMOOTH:
+    if not sticks:
         return SLIDE_POS
     if abs(fa) <= Fs:
         return STUCK
@@ -169,7 +177,7 @@ def zero_crossings(
     t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
 ):
     fa = _applied(F1, F2, v, x, m, theta, stops, xmin, xmax, kc, cc)
-    exact = friction == _EVENTS_FRICTION
+    exact = _sticks(friction, Fc, Fs)
     moving = phase == SLIDE_POS or phase == SLIDE_NEG
     ideal = stops == _IDEAL
     hold = Fs if exact else 0.0
@@ -218,16 +226,17 @@ def at_event(
     elif kind == 5:
         new = SLIDE_POS
     elif kind == 6:
-        new = SLIDE_NEG if friction == _EVENTS_FRICTION else SLIDE_POS
+        new = SLIDE_NEG if _sticks(friction, Fc, Fs) else SLIDE_POS
     else:  # halted (0, 1) or hit a stop (3, 4): at rest, decide what holds it
-        new = _settle(x, fa, Fs, friction, stops, xmin, xmax)
+        new = _settle(x, fa, Fc, Fs, friction, stops, xmin, xmax)
     return (0.0, x, new)
 
 
 def event_mask(m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc):
-    """Stick-slip events only with event friction, stop events only with ideal stops: smooth
-    friction and elastic stops need none, and the model then integrates without root finding."""
-    exact = friction == _EVENTS_FRICTION
+    """Stick-slip events only with event friction and some dry friction, stop events only with
+    ideal stops: smooth friction, no dry friction and elastic stops need none, and the model then
+    integrates without root finding."""
+    exact = _sticks(friction, Fc, Fs)
     ideal = stops == _IDEAL
     return (exact, exact, exact, ideal, ideal, ideal, ideal)
 
@@ -236,11 +245,11 @@ def initialize(
     t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
 ):
     """Start states and the consistent start phase (the engine takes modes after states)."""
-    if v0 != 0.0 and friction == _SMOOTH:
+    if v0 != 0.0 and not _sticks(friction, Fc, Fs):
         return (v0, x0, SLIDE_POS)
     if v0 > 0.0:
         return (v0, x0, SLIDE_POS)
     if v0 < 0.0:
         return (v0, x0, SLIDE_NEG)
     fa = _applied(F1, F2, 0.0, x0, m, theta, stops, xmin, xmax, kc, cc)
-    return (0.0, x0, _settle(x0, fa, Fs, friction, stops, xmin, xmax))
+    return (0.0, x0, _settle(x0, fa, Fc, Fs, friction, stops, xmin, xmax))
