@@ -1,6 +1,11 @@
 """Access to the shared hand-written reference model (../shared/reference/digital_cylinder.py)
 and the paper's experiment rows, for the tests and the benchmark.  Nothing here is copied from
-shared/: the module is imported from where CI puts it."""
+shared/: the module is imported from where CI puts it.
+
+A clone without ``../shared`` imports this module fine; only the functions that need the shared
+model (:func:`reference_module`, :func:`reference_params`, :func:`reference_trace`) skip, with
+:data:`MISSING` as the reason.  The analytic hold opening comes from the project's own
+hand-written model (``cylinder_model.py``), which needs nothing outside the repository."""
 
 from __future__ import annotations
 
@@ -9,11 +14,19 @@ import importlib.util
 import math
 from pathlib import Path
 
+import cylinder_model
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 FIG11 = ROOT / "diagrams" / "fig11_signal_feedback.yaml"
+REFERENCE = SHARED / "reference" / "digital_cylinder.py"
+HAVE_REFERENCE = REFERENCE.is_file()
+MISSING = (
+    "../shared/reference/digital_cylinder.py not found: the comparison with the shared reference "
+    "model is skipped; tests/cylinder_model.py covers the same physics"
+)
 
 #: the paper's experiments (paper.md section 5): row -> (supply, load pressure, pulse frequency)
 EXPERIMENTS = {
@@ -34,12 +47,19 @@ def _si(text: str) -> float:
     return float(value) * {"MPa": 1e6, "Hz": 1.0}[unit]
 
 
-@functools.cache
 def reference_module():
-    path = SHARED / "reference" / "digital_cylinder.py"
+    """The shared reference module; ``pytest.skip(MISSING)`` when ../shared is not there."""
+    if not HAVE_REFERENCE:
+        pytest.skip(MISSING)
+    return _load_reference()
+
+
+@functools.cache
+def _load_reference():
+    path = REFERENCE
     spec = importlib.util.spec_from_file_location("digital_cylinder", path)
     if spec is None or spec.loader is None:
-        raise FileNotFoundError(f"{path}: the shared reference model is missing")
+        raise FileNotFoundError(f"{path}: the shared reference model cannot be loaded")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -64,8 +84,10 @@ def reference_trace(
 
 
 def hold_opening(ps: str, pl: str, f: str = "400 Hz") -> float:
-    """The analytic steady opening of benchmark.md: (x^2 + c^2)/c^2 = p1/(ps - p1)."""
-    return reference_module().hold_opening(reference_params(ps, pl, f, "ramp"))
+    """The analytic steady opening of benchmark.md, (x^2 + c^2)/c^2 = p1/(ps - p1), from the
+    hand-written model with fig11's parameter values (no ../shared needed)."""
+    p, _ = cylinder_model.from_diagram(FIG11, overrides(ps, pl, f, "ramp"))
+    return cylinder_model.hold_opening(p)
 
 
 def overrides(ps: str, pl: str, f: str, form: str) -> dict[str, str]:
