@@ -1,4 +1,5 @@
-"""The quarter-car diagrams against AMESim's own results (validation/amesim-quartercar).
+"""The quarter-car diagrams against AMESim's own results (``tests/data/amesim-quartercar``,
+copied from shared's validation folder; its SOURCE.md names the origin), so these always run.
 
 Each diagram in ``diagrams/quartercar/`` mirrors one AMESim run (blocks, parameters, port
 orientations, print interval, tolerance).  The reference CSVs are AMESim's decoded ``.results``
@@ -6,12 +7,14 @@ files; every saved AMESim variable is mapped to the blockflow variable it names.
 
 - ``free_euler``: AMESim ran fixed-step explicit Euler (h = 1 ms).  AMESim accumulates its time,
   so its print instants drift by one step after ~12 s; we record every step and compare each
-  AMESim sample with our state after the same number of steps: equal to 1e-12 relative.
-- variable-step runs: errors normalised by each signal's max |value| (over both runs): mass
-  states (and the spring quantities that are functions of them) within 1e-4; XVLC01's
-  velocity and what it drives algebraically (the force of the spring it feeds, the
-  acceleration of the mass behind it) within 2e-3: AMESim's own XVLC01 velocity carries
-  ~1e-3 solver noise (stiff lag state).
+  AMESim sample with our state after the same number of steps: bit for bit (measured 0.0;
+  asserted to 1e-15 relative).
+- variable-step runs: errors normalised by each signal's max |value| (over both runs), held to
+  a tolerance per case and group (``TOL``, each ~2-5x what it measures today): mass states
+  (and the spring quantities that are functions of them) 5e-6 .. 4e-5; XVLC01's velocity and
+  what it drives algebraically (the force of the spring it feeds, the acceleration of the mass
+  behind it) up to 1.2e-3 where the road moves smoothly: AMESim's own XVLC01 velocity carries
+  ~1e-3 solver noise (stiff lag state); the inputs to round-off.
   Samples AMESim recorded at an input discontinuity (its accumulated print time lands within
   1e-9 s of the jump, on either side) are left out of every variable but the (continuous)
   mass states.
@@ -31,10 +34,9 @@ import pytest
 import blockflow
 
 ROOT = Path(__file__).resolve().parents[1]
-REF = ROOT.parent / "shared" / "validation" / "amesim-quartercar"
+# AMESim's decoded results, copied into the repository (tests/data/amesim-quartercar/SOURCE.md)
+REF = ROOT / "tests" / "data" / "amesim-quartercar"
 DIAGRAMS = ROOT / "diagrams" / "quartercar"
-
-pytestmark = pytest.mark.skipif(not REF.exists(), reason="AMESim reference data not available")
 
 CASES = {
     "1dof_sine": "8100769_Deel1_1dof_sine",
@@ -74,7 +76,22 @@ VARIABLES = {
     "random": "y",
     "vzero": "v",
 }
-TOL = {"states": 1e-4, "springs": 1e-4, "driven": 2e-3, "inputs": 1e-9}
+# max normalised error per case and group; measured (python tests/test_quartercar_amesim.py):
+TOL = {
+    "1dof_sine": {"states": 5e-5, "springs": 1e-4, "driven": 2e-3, "inputs": 2e-12},
+    # measured 1.5e-5, 2.2e-5, 1.2e-3, 4.7e-13
+    "free": {"states": 1e-4, "springs": 1e-4, "inputs": 1e-15},  # 3.3e-5, 2.4e-5, 0
+    "sine": {"states": 5e-5, "springs": 1e-4, "driven": 2e-3, "inputs": 1e-11},
+    # measured 1.7e-5, 2.3e-5, 5.1e-4, 2.3e-12
+    "sine_head": {"states": 5e-5, "springs": 1e-4, "driven": 2e-3, "inputs": 1e-11},
+    # measured 1.7e-5, 2.5e-5, 4.1e-4, 2.3e-12
+    "step": {"states": 1e-4, "springs": 1e-4, "driven": 2e-6, "inputs": 1e-15},
+    # measured 3.7e-5, 3.1e-5, 3.3e-7, 0
+    "step_head": {"states": 1e-4, "springs": 1e-4, "driven": 1e-6, "inputs": 1e-15},
+    # measured 2.8e-5, 1.8e-5, 2.2e-7, 0
+    "random": {"states": 5e-5, "springs": 2e-5, "driven": 2e-6, "inputs": 1e-15},
+    # measured 1.0e-5, 5.0e-6, 3.9e-7, 0
+}
 
 
 @cache
@@ -163,13 +180,15 @@ def test_free_euler_is_amesim_bit_for_bit():
     for name, a in ref.items():
         b = ours(trace, "free_euler", name)[steps]
         worst[name] = float(np.max(np.abs(b - a))) / (float(np.max(np.abs(a))) or 1.0)
-    assert max(worst.values()) <= 1e-12, worst
+    assert max(worst.values()) <= 1e-15, worst  # measured 0.0 (bit for bit)
 
 
 @pytest.mark.parametrize("case", VARIABLE_STEP)
 def test_variable_step_case_matches_amesim(case):
     errs = errors(case)
-    bad = {n: e for n, (e, g) in errs.items() if e > TOL[g]}
+    bad = {n: e for n, (e, g) in errs.items() if e > TOL[case][g]}
+    worst = {g: max(e for e, gg in errs.values() if gg == g) for g in TOL[case]}
+    print(f"\n{case}: max normalised error per group {worst}")
     assert not bad, f"{case}: errors above tolerance {bad}"
     states = [e for e, g in errs.values() if g == "states"]
     assert len(states) >= 2  # the mapping really compared the mass states
@@ -184,10 +203,16 @@ def test_random_road_is_a_sample_and_hold():
     held = errors("random")
     linear = errors("random", run("random", **{"random.interp": "linear"}))
     rows = errors("random", run("random", **{"random.period": "0 s"}))
-    for name in ("x@mass1port", "x@mass2port", "v@mass1port", "va@mass2port"):
-        assert held[name][0] < 1e-4
-        assert linear[name][0] > 30 * held[name][0]
-        assert rows[name][0] > 30 * held[name][0]
+    # measured held 9.8e-7, 3.1e-6, 1.4e-6, 1.0e-5; linear / held >= 2.8e4, rows / held more
+    for name, tol in (
+        ("x@mass1port", 5e-6),
+        ("x@mass2port", 1e-5),
+        ("v@mass1port", 5e-6),
+        ("va@mass2port", 5e-5),
+    ):
+        assert held[name][0] < tol, (name, held[name][0])
+        assert linear[name][0] > 3000 * held[name][0], name
+        assert rows[name][0] > 3000 * held[name][0], name
 
 
 def table() -> str:
