@@ -1,5 +1,7 @@
 """Signal library: every block against a closed form, scipy.signal, the hand-written benchmark
-reference (`shared/reference/digital_cylinder.py`) or AMESim's own recorded output.
+model (`tests/cylinder_model.py`; also the shared reference
+`../shared/reference/digital_cylinder.py` where present) or AMESim's own recorded output
+(`tests/data/amesim-quartercar`).
 
 Integrated responses are held to ``ERR * rtol * scale`` (LSODA's global error is a small multiple
 of its local tolerance); algebraic blocks and sources to round-off.
@@ -14,6 +16,7 @@ import math
 import random
 from pathlib import Path
 
+import cylinder_model
 import numpy as np
 import pytest
 from scipy import signal
@@ -24,6 +27,7 @@ from blockflow.expressions import compile_expression
 from blockflow.registry import block_type
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+AMESIM = Path(__file__).resolve().parent / "data" / "amesim-quartercar"  # see its SOURCE.md
 RTOL = 1e-8
 ERR = 30.0  # allowed global error in units of rtol * scale (lightly damped TF0: ~20 measured)
 
@@ -43,7 +47,7 @@ experiment: {{t_end: {t_end}, print_interval: {dt}, rtol: {RTOL}{extra}}}
 def reference_module():
     path = SHARED / "reference" / "digital_cylinder.py"
     if not path.exists():
-        pytest.skip(f"{path} not available")
+        pytest.skip(f"{path} not found: the check against the shared reference is skipped")
     spec = importlib.util.spec_from_file_location("digital_cylinder", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -214,27 +218,45 @@ def test_ud00_flat_list_and_bad_shape():
         cls.time_events(10.0, 0.0, 0.0, ((0.0, 1.0),), 0.0)
 
 
-# ---- STEPPER vs the benchmark reference -----------------------------------------------------
+# ---- STEPPER vs the hand-written benchmark model (and the shared reference) ----------------
+def _stepper_run(form, f, t0, t1, t2, pitch):
+    return run(
+        f"  motor: {{type: STEPPER, params: {{frequency: {f} Hz, step_angle: 1.5 deg, "
+        f"moves: [[{t0} s, 240], [{t1!r} s, -240]], form: {form}}}}}\n"
+        f"  lead: {{type: GA00, params: {{k: {pitch / (2 * math.pi)!r}}}}}",
+        "[motor.out -> lead.in]",
+        t_end=t2,
+        dt=1e-4,
+    )
+
+
+@pytest.mark.parametrize("f", [400.0, 200.0])
+@pytest.mark.parametrize("form", ["staircase", "ramp"])
+def test_stepper_reproduces_the_hand_written_x_m(form, f):
+    """benchmark.md's input: 240 pulses from t0, back from t1 (the 200 Hz rule keeps the holds)."""
+    p = cylinder_model.Params(f=f, form=form)
+    tr = _stepper_run(form, f, p.t0, p.t1, p.t2, p.lead)
+    x_ref, n_ref = cylinder_model.x_m(tr.t, p), cylinder_model.pulse_count(tr.t, p)
+    # measured 8.7e-19 m (a few ulps of 3 mm: theta lead / 2 pi vs n lead step / 2 pi)
+    assert np.max(np.abs(tr["lead.y"] - x_ref)) < 5e-18
+    assert np.max(np.abs(tr["motor.n"] - n_ref)) < 1e-9
+    assert np.max(np.abs(tr["motor.theta"] - n_ref * math.radians(1.5))) < 1e-12
+    # staircase: one time event per pulse; ramp: one at each of the 4 corners
+    assert tr.stats["time_events"] == (480 if form == "staircase" else 4)
+    assert tr.t[-1] == pytest.approx(p.t2) and np.max(n_ref) == 240
+
+
 @pytest.mark.parametrize("f", [400.0, 200.0])
 @pytest.mark.parametrize("form", ["staircase", "ramp"])
 def test_stepper_reproduces_reference_x_m(form, f):
     ref = reference_module()
     p = ref.default_params(f=f, staircase=form == "staircase")
-    pitch = p["pitch"]
-    tr = run(
-        f"  motor: {{type: STEPPER, params: {{frequency: {f} Hz, step_angle: 1.5 deg, "
-        f"moves: [[{p['t0']} s, 240], [{p['t1']!r} s, -240]], form: {form}}}}}\n"
-        f"  lead: {{type: GA00, params: {{k: {pitch / (2 * math.pi)!r}}}}}",
-        "[motor.out -> lead.in]",
-        t_end=p["t2"],
-        dt=1e-4,
-    )
+    tr = _stepper_run(form, f, p["t0"], p["t1"], p["t2"], p["pitch"])
     x_ref = np.array([ref.x_m(t, p) for t in tr.t])
     n_ref = np.array([ref.pulse_count(t, p) for t in tr.t])
     assert np.max(np.abs(tr["lead.y"] - x_ref)) < 1e-12 * p["xmax"]
     assert np.max(np.abs(tr["motor.n"] - n_ref)) < 1e-9
     assert np.max(np.abs(tr["motor.theta"] - n_ref * math.radians(1.5))) < 1e-12
-    # staircase: one time event per pulse; ramp: one at each of the 4 corners
     assert tr.stats["time_events"] == (480 if form == "staircase" else 4)
 
 
@@ -282,9 +304,7 @@ def test_stepper_ramp_agrees_with_staircase_at_edges():
 
 # ---- sources vs AMESim's recorded output ---------------------------------------------------
 def amesim_case(name: str, code: str):
-    case_dir = SHARED / "validation" / "amesim-quartercar" / "cases"
-    if not case_dir.exists():
-        pytest.skip(f"{case_dir} not available")
+    case_dir = AMESIM / "cases"  # in the repository: never skipped
     case = json.loads((case_dir / name).read_text())
     block = next(b for b in case["blocks"] if b["type"] == code)
     csv = (case_dir / case["reference_csv"]).resolve()
