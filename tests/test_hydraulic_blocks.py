@@ -1,5 +1,6 @@
 """Hydraulic library: the shared orifice law and every block against closed forms, conservation
-laws or the hand-written benchmark reference (``shared/reference/digital_cylinder.py``).
+laws or the hand-written benchmark model (``tests/cylinder_model.py``; also the shared reference
+``../shared/reference/digital_cylinder.py`` where present).
 
 Integrated responses run with rtol 1e-10 and are held to a small multiple of it.
 """
@@ -10,6 +11,7 @@ import importlib.util
 import math
 from pathlib import Path
 
+import cylinder_model
 import numpy as np
 import pytest
 from blockflow.libraries.hydraulic._orifice import (
@@ -42,7 +44,7 @@ experiment: {{t_end: {t_end}, print_interval: {dt}, rtol: {rtol}{extra}}}
 def reference_module():
     path = SHARED / "reference" / "digital_cylinder.py"
     if not path.exists():
-        pytest.skip(f"{path} not available")
+        pytest.skip(f"{path} not found: the check against the shared reference is skipped")
     spec = importlib.util.spec_from_file_location("digital_cylinder", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -69,6 +71,16 @@ def test_cubic_regularisation_value_and_slope_continuous_at_transition(dp_tr):
     for dp in (0.3 * dp_tr, 0.9 * dp_tr, 3 * dp_tr, 1e3 * dp_tr):
         assert sqrt_reg(-dp, dp_tr) == -sqrt_reg(dp, dp_tr)
     assert sqrt_reg(7e6, dp_tr) == math.sqrt(7e6)
+
+
+def test_cubic_orifice_matches_the_hand_written_model():
+    p = cylinder_model.Params()
+    assert (p.Cd, p.rho, p.dp_tr) == (0.7, RHO, 1e4)
+    area = math.pi * 0.018 * 1e-3
+    for dp in np.linspace(-2e4, 2e4, 41).tolist() + [5e6, -9e6, 1.0, 0.0]:
+        mine = orifice_flow(area, dp, p.Cd, RHO, 0.0, p.dp_tr, NU, 1e-3, 100.0)
+        theirs = cylinder_model.orifice(area, dp, p)
+        assert mine == pytest.approx(theirs, rel=1e-14, abs=1e-30)
 
 
 def test_cubic_orifice_matches_benchmark_reference():
