@@ -1,4 +1,5 @@
-"""fig12 (velocity-signal feedback, paper Fig. 12) against fig11, the shared reference model and
+"""fig12 (velocity-signal feedback, paper Fig. 12) against fig11, the hand-written model
+(``cylinder_model.py``, always), the shared reference model (only where ../shared is present) and
 the analytic leakage balance.
 
 fig12 drives the spool with VELC02 from the velocity signal v_m - v_p, so its opening is the
@@ -10,16 +11,21 @@ extra state.  Measured (lsoda, 0.1 ms samples, benchmark row A3):
 * max |x_s - (x_m - x_p)| = 1.8e-16 m at rtol 1e-8, 9.4e-17 m at rtol 1e-10: round-off, not the
   tolerance, because d(x_s + x_p)/dt = v_m(t) is a linear invariant, which linear multistep
   methods keep exactly, and v_m is piecewise constant between time events;
-* max |x_p(fig12) - x_p(reference)| <= 5e-5 um over the experiment rows (criterion 0.05 um);
-* hold error vs the leakage-balance opening: <= 1.9e-6 relative (criterion 1e-3).
+* max |x_p(fig12) - x_p(hand-written model)| and |x_p(fig12) - x_p(reference)| over the
+  experiment rows, and the hold error vs the leakage-balance opening: see the tolerances below.
 """
 
 from __future__ import annotations
 
+import functools
+
+import cylinder_model
 import numpy as np
 import pytest
 from paper_reference import (
     FIG11,
+    HAVE_REFERENCE,
+    MISSING,
     ROOT,
     hold_opening,
     on_grid,
@@ -32,7 +38,14 @@ import blockflow
 from blockflow import compile_diagram, diagram_from_text, simulate
 
 FIG12 = ROOT / "diagrams" / "fig12_velocity_feedback.yaml"
+# max |x_p(fig12) - x_p(model)| over the rows (ramp; fig12 as shipped, rtol 1e-8)
+TOL_MODEL = 2e-10  # m; measured 4.9e-11 m (A1)
+# max |x_p(fig12) - x_p(shared reference)| (benchmark.md's criterion: 0.05 um)
+TOL_REFERENCE = 2e-10  # m; measured 5.0e-11 m (A1)
+# |hold error / leakage-balance opening - 1| at both holds
+TOL_HOLD = 1e-5  # measured 1.9e-6 (A3)
 ROWS = unique_rows()
+IDS = ["+".join(r) for r in ROWS.values()]
 
 
 def _pair(rtol: str):
@@ -54,30 +67,62 @@ def test_fig12_agrees_with_fig11_to_the_solver_tolerance():
         # source of the same program): the invariant x_s + x_p = integral of v_m holds to
         # round-off (measured 1.8e-16 m and 9.4e-17 m)
         drift = np.max(np.abs(b["drive.xs"] - (b["command.y"] - b["piston.x"])))
-        assert drift < 1e-14, f"rtol {rtol}: max |x_s - (x_m - x_p)| = {drift:.3e} m"
+        print(f"\nrtol {rtol}: |x_p(fig12) - x_p(fig11)| {diffs[rtol]:.3g} m, drift {drift:.3g} m")
+        assert drift < 1e-15, f"rtol {rtol}: max |x_s - (x_m - x_p)| = {drift:.3e} m"
         # not vacuous: the piston travelled 3 mm and back and the spool really opened
         assert 2.9e-3 < b["piston.x"].max() < 3.1e-3 and abs(b["piston.x"][-1]) < 1e-5
         assert 1e-5 < np.max(np.abs(b["drive.xs"])) < 1e-4  # tens of um: far inside 2 mm
     # measured 2.95e-11 m and 5.9e-13 m: of the order of rtol times the 1 mm nominal scale,
     # and shrinking with the tolerance
-    assert diffs["1e-8"] < 1e-9, diffs
-    assert diffs["1e-10"] < diffs["1e-8"] / 10, diffs
+    assert diffs["1e-8"] < 1e-10, diffs  # measured 2.95e-11 m
+    assert diffs["1e-10"] < diffs["1e-8"] / 10, diffs  # measured ratio 50
 
 
-@pytest.mark.parametrize("values", list(ROWS), ids=["+".join(r) for r in ROWS.values()])
-def test_fig12_hold_error_equals_the_leakage_balance(values):
-    trace = blockflow.run(FIG12, overrides(*values, "ramp"))
-    # the independent reference model (benchmark.md's criterion for "the same trace")
+@functools.cache
+def _ramp(values):
+    return blockflow.run(FIG12, overrides(*values, "ramp"))
+
+
+def test_fig12_has_fig11s_parameter_values():
+    """The hand-written model reads fig11's values: fig12 must have the same plant and input."""
+    g11, g12 = (blockflow.load_diagram(p).globals for p in (FIG11, FIG12))
+    for key in cylinder_model.GLOBALS.values():
+        assert g12[key] == g11[key], key
+
+
+@pytest.mark.parametrize("values", list(ROWS), ids=IDS)
+def test_fig12_reproduces_the_hand_written_model(values):
+    _, _, ref = cylinder_model.run(FIG11, overrides(*values, "ramp"))
+    trace = _ramp(values)
+    x = on_grid(trace.t, trace["piston.x"], ref["t"])
+    err = np.max(np.abs(x - ref["x"]))
+    print(f"\n{'+'.join(ROWS[values])}: max |x_p(fig12) - x_p,model| = {err:.3g} m")
+    assert err < TOL_MODEL
+
+
+@pytest.mark.parametrize("values", list(ROWS), ids=IDS)
+def test_fig12_reproduces_the_shared_reference(values):
+    if not HAVE_REFERENCE:
+        pytest.skip(MISSING)
     grid, x_ref = reference_trace(*values, "ramp")
+    trace = _ramp(values)
     x = on_grid(trace.t, trace["piston.x"], grid)
-    assert np.max(np.abs(x - x_ref)) < 0.05e-6
+    err = np.max(np.abs(x - x_ref))
+    print(f"\n{'+'.join(ROWS[values])}: max |x_p(fig12) - x_p,ref| = {err:.3g} m")
+    assert err < TOL_REFERENCE
+
+
+@pytest.mark.parametrize("values", list(ROWS), ids=IDS)
+def test_fig12_hold_error_equals_the_leakage_balance(values):
+    trace = _ramp(values)
     error = trace["command.y"] - trace["piston.x"]
     expected = hold_opening(values[0], values[1])
     t1 = trace.parameters["t1"]
     at_t1 = error[np.searchsorted(trace.t, t1) - 1]  # last sample of the extension hold
     at_t2 = error[-1]  # end of the retraction hold
-    for got in (at_t1, at_t2):
-        assert abs(got - expected) <= 1e-3 * abs(expected), (got, expected)
+    rel = max(abs(got / expected - 1) for got in (at_t1, at_t2))
+    print(f"\n{'+'.join(ROWS[values])}: hold error vs leakage balance {rel:.3g} relative")
+    assert rel <= TOL_HOLD, (at_t1, at_t2, expected)
 
 
 def test_fig12_staircase_form_is_accepted_and_the_loop_stays_ramp_driven():
@@ -90,7 +135,9 @@ def test_fig12_staircase_form_is_accepted_and_the_loop_stays_ramp_driven():
     lag = ramp["command.y"] - stair["command.y"]
     assert 0.9 * step < lag.max() <= step * (1 + 1e-9)
     # the piston follows the same constant-speed loop (only the motor's 480 restarts differ)
-    assert np.max(np.abs(stair["piston.x"] - ramp["piston.x"])) < 1e-9
+    d = np.max(np.abs(stair["piston.x"] - ramp["piston.x"]))
+    print(f"\nstaircase vs ramp: max |dx_p| {d:.3g} m, lag {lag.max() / step:.6g} step")
+    assert d < 1e-10  # measured 3.05e-11 m
 
 
 EVENT_AN_ULP_AFTER_THE_START = """
