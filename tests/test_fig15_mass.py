@@ -86,11 +86,13 @@ def test_hold_error_is_the_leakage_balance_opening(form):
     for i, xm in zip(hold_ends(tr, g), (stroke, 0.0), strict=True):
         assert tr["command.y"][i] == pytest.approx(xm, abs=1e-15)
         err = tr["command.y"][i] - tr["piston.x"][i]
-        assert abs(err / xv - 1) < 1e-3, f"t = {tr.t[i]}: hold error {err:.6g} m vs {xv:.6g} m"
-        assert abs(tr["piston.v"][i]) < 1e-6  # settled
+        # measured over both forms and holds: 9.4e-7 relative, |v| 4.2e-8 m/s
+        assert abs(err / xv - 1) < 5e-6, f"t = {tr.t[i]}: hold error {err:.6g} m vs {xv:.6g} m"
+        assert abs(tr["piston.v"][i]) < 2e-7  # settled
         # statically exact: no steady force on the spool, so the spring is unloaded
-        assert abs(tr["command.y"][i] - tr["spool.x"][i]) < 1e-12
-        assert abs(tr["coupling.F1"][i]) < 1e-4  # N (1e-12 m at 1e8 N/m)
+        # (measured 5.2e-18 m and 1.2e-9 N, staircase extension hold)
+        assert abs(tr["command.y"][i] - tr["spool.x"][i]) < 5e-17
+        assert abs(tr["coupling.F1"][i]) < 1e-8  # N
 
 
 def test_ramp_difference_to_fig15_shrinks_as_the_integrated_spool_lag():
@@ -98,7 +100,7 @@ def test_ramp_difference_to_fig15_shrinks_as_the_integrated_spool_lag():
     rtol = "1e-10"  # the 1e10 N/m difference (6e-10 m) well above the solver's (1e-12 m here)
     k1, k2 = 1e8, 1e10
     d1, d2 = max_dxp("ramp", k1, rtol), max_dxp("ramp", k2, rtol)
-    assert d1 < 1e-8  # small: < 0.2 % of the hold opening
+    assert d1 < 1e-8  # small: < 0.2 % of the hold opening (measured 6.0e-9 m)
     assert d2 < d1
     _, dia = run(MASS, "ramp", k1, rtol)
     g, tau = dia.globals, dia.instances["drive"].params["tau"]
@@ -108,16 +110,17 @@ def test_ramp_difference_to_fig15_shrinks_as_the_integrated_spool_lag():
         return m / k + 2 * zeta * tau * math.sqrt(m / k)
 
     predicted = lag(k1) / lag(k2)  # 10.6 (1/sqrt(k): 10, 1/k: 100)
-    assert d1 / d2 == pytest.approx(predicted, rel=0.05), (d1, d2, predicted)
+    # measured 10.55 against 10.63: 0.75 % off
+    assert d1 / d2 == pytest.approx(predicted, rel=0.03), (d1, d2, predicted)
 
 
 def test_staircase_difference_to_fig15_shrinks_as_one_over_sqrt_k():
     """Every jump: the spool lags the full step for ~2 sqrt(m/k), then overshoots during the
     damper's lagged velocity pulse (tau); that doublet's moment c J tau / k ~ 1/sqrt(k)."""
     d1, d2 = max_dxp("staircase"), max_dxp("staircase", 1e10)
-    assert d1 < 1e-7  # small: < 2 % of the hold opening
+    assert d1 < 1e-7  # small: < 2 % of the hold opening (measured 4.2e-8 m)
     ratio = d1 / d2  # measured 9.1; 1/sqrt(k) -> 10 as sqrt(m/k) << tau, 1/k would be 100
-    assert 7 < ratio < 13, (d1, d2)
+    assert 8 < ratio < 10.5, (d1, d2)
 
 
 @pytest.mark.parametrize("form", FORMS)
@@ -127,8 +130,9 @@ def test_relative_stops_are_never_reached(form):
     spool = d.instances["spool"].params
     assert (spool["xmin"], spool["xmax"]) == (-stop, stop)
     xr = tr["spool.xr"]
-    assert np.max(np.abs(xr)) < 0.05 * stop  # < 0.1 mm against the 2 mm stops
+    # < 0.1 mm against the 2 mm stops (measured 0.023 stop, staircase)
+    assert np.max(np.abs(xr)) < 0.05 * stop
     assert np.max(np.abs(tr["spool.R"])) == 0.0  # cr = 0: R is the stop force alone
     # the wiring: the lands' opening is the spool-minus-sleeve displacement of MAS011RT
-    assert np.max(np.abs(tr["pa.h"] - xr)) < 1e-15
-    assert np.max(np.abs(tr["spool.x"] - tr["sleeve.x"] - xr)) < 1e-15
+    assert np.max(np.abs(tr["pa.h"] - xr)) < 1e-15  # measured 0
+    assert np.max(np.abs(tr["spool.x"] - tr["sleeve.x"] - xr)) < 1e-15  # measured 0
