@@ -14,7 +14,7 @@ from .diagram import Diagram, diagram_from_text, load_diagram
 from .errors import BlockDefinitionError, BlockflowError, DiagramError, SimulationError
 from .model import Model, compile_diagram
 from .solve import simulate
-from .trace import Trace
+from .trace import MAX_TRACE_VALUES, Trace, check_trace_size
 
 __version__ = "0.1.0"
 
@@ -42,7 +42,17 @@ __all__ = [
 ]
 
 
-def run(diagram: str | Path | Diagram, overrides: dict[str, str] | None = None) -> Trace:
-    """Load (if a path), compile and simulate a diagram with its own experiment."""
+def run(
+    diagram: str | Path | Diagram,
+    overrides: dict[str, str] | None = None,
+    *,
+    max_values: float | None = MAX_TRACE_VALUES,
+) -> Trace:
+    """Load (if a path), compile and simulate a diagram with its own experiment.
+
+    A run whose trace would hold more than ``max_values`` values (samples x recorded variables;
+    default ``blockflow.trace.MAX_TRACE_VALUES``, None: no limit) is refused before it starts."""
     d = diagram if isinstance(diagram, Diagram) else load_diagram(diagram, overrides)
-    return simulate(compile_diagram(d))
+    model = compile_diagram(d)
+    check_trace_size(model, max_values)
+    return simulate(model)

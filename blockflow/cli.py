@@ -1,18 +1,26 @@
 """The ``blockflow`` command: run, check, blocks, doc (and the commands later issues add).
 
-Errors print as clean messages with exit code 1; ``--debug`` shows the traceback.
+Errors print as one clean ``error: ...`` message with exit code 1 (Ctrl-C: 130); ``--debug``
+shows the traceback.  Options are checked before a run starts; outputs are never an input of the
+run, have their format's suffix and are written atomically.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
 
 from .errors import BlockflowError
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
+
+#: command-line arguments of this invocation (to escape them where messages repeat them)
+_ARGV: list[str] = []
 
 
 def command(name: str):
@@ -23,6 +31,59 @@ def command(name: str):
     return deco
 
 
+# ---- printing ------------------------------------------------------------------------------
+def _escape_char(c: str) -> str:
+    o = ord(c)
+    if 0xDC80 <= o <= 0xDCFF:  # an undecodable byte of a file name (surrogateescape)
+        return f"\\x{o - 0xDC00:02x}"
+    if o < 0x100:
+        return f"\\x{o:02x}"
+    return f"\\u{o:04x}"
+
+
+def escape(text: str, keep_newlines: bool = False) -> str:
+    """Control characters (and undecodable bytes) as ``\\xNN``: input never drives the terminal."""
+    out = []
+    for c in str(text):
+        o = ord(c)
+        if (c == "\n" and keep_newlines) or not (
+            o < 0x20 or o == 0x7F or 0x80 <= o < 0xA0 or 0xD800 <= o <= 0xDFFF
+        ):
+            out.append(c)
+        else:
+            out.append(_escape_char(c))
+    return "".join(out)
+
+
+def _message(text: str) -> str:
+    """An error message for the terminal: arguments that carry control characters (a file name
+    with a newline) escaped as a whole, then every other control character but the newlines
+    that separate a diagram's problems."""
+    for arg in sorted(set(_ARGV), key=len, reverse=True):
+        if arg and escape(arg) != arg and len(arg) > 1:
+            text = text.replace(arg, escape(arg))
+    return escape(text, keep_newlines=True)
+
+
+def say(*parts: Any, file=None) -> None:
+    """print() that survives a closed pipe (``blockflow doc X | head``): the rest is dropped."""
+    stream = file or sys.stdout
+    try:
+        print(*parts, file=stream)
+        stream.flush()
+    except BrokenPipeError:
+        _drop_stdout()
+
+
+def _drop_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+# ---- option checks -------------------------------------------------------------------------
 def parse_sets(items: Sequence[str] | None) -> dict[str, str]:
     out: dict[str, str] = {}
     for item in items or []:
@@ -33,52 +94,155 @@ def parse_sets(items: Sequence[str] | None) -> dict[str, str]:
     return out
 
 
+def _diagram_file(path: str, what: str = "diagram") -> str:
+    """A diagram (or sweep file) must be a regular file: a FIFO or /dev/zero never ends."""
+    p = Path(path)
+    if not path.strip():
+        raise BlockflowError(f"empty {what} file name")
+    if p.exists() and not p.is_file():
+        kind = "a folder" if p.is_dir() else "not a regular file"
+        raise BlockflowError(f"{path}: cannot read the {what}: {kind}")
+    return path
+
+
+def input_files(d: Any, overrides: dict[str, str] | None = None) -> list[Path]:
+    """The files a run reads: the diagram and every file its values name (tables), relative to
+    the diagram's folder, as written in the diagram or in ``--set``."""
+    base = Path(d.file).parent
+    found = [Path(d.file)]
+
+    def walk(x: Any) -> None:
+        if isinstance(x, dict):
+            for v in x.values():
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+        elif isinstance(x, str) and x.strip() and len(x) < 4096:
+            try:
+                p = base / x
+                if p.is_file():
+                    found.append(p)
+            except (OSError, ValueError):
+                pass
+
+    walk(d.source)
+    walk(list((overrides or {}).values()))
+    return found
+
+
+def expected_names(model: Any) -> list[str]:
+    """The names a run of ``model`` will record (``--show`` and views are checked against them
+    before the run)."""
+    d = model.diagram
+    recorded = [f"{b}.{v}" for b, v in model.record_vars]
+    states = model.state_names()
+    if d.outputs is None:
+        return list(dict.fromkeys(recorded + states))
+    names: list[str] = []
+    for name, _ in d.outputs:
+        if name + "[0]" in states:
+            names += [s for s in states if s.startswith(name + "[")]
+        else:
+            names.append(name)
+    return list(dict.fromkeys(names))
+
+
+def _check_show(show: Sequence[str] | None, names: Sequence[str]) -> None:
+    from .errors import suggest
+
+    for n in show or []:
+        if not n.strip():
+            raise BlockflowError("--show: empty variable name; write block.variable")
+        if n not in names:
+            hint = suggest(n, names) or "write block.variable (see 'blockflow doc TYPE')"
+            raise BlockflowError(f"--show {n!r}: not in the results; {hint}")
+
+
+def _max(value: str, option: str) -> float | None:
+    """``--max-values 1e9`` / ``--max-runs 1e6``; 'none' lifts the limit."""
+    if value.strip().lower() in ("none", "inf", "unlimited"):
+        return None
+    try:
+        x = float(value)
+    except ValueError:
+        raise BlockflowError(f"{option} {value!r}: expected a number or 'none'") from None
+    if not x > 0:
+        raise BlockflowError(f"{option} {value!r}: must be > 0")
+    return x
+
+
+# ---- commands ------------------------------------------------------------------------------
 @command("run")
 def _run(a: argparse.Namespace) -> int:
     from . import compile_diagram, load_diagram, simulate
+    from .trace import TRACE_SUFFIXES, check_output, check_trace_size, same_as
 
-    d = load_diagram(a.diagram, parse_sets(a.set))
+    # everything that can be checked without the diagram, in milliseconds
+    max_values = _max(a.max_values, "--max-values")
+    out = check_output(a.output, TRACE_SUFFIXES, option="-o")
+    rrd = check_output(a.rrd, (".rrd",), option="--rrd")
+    sets = parse_sets(a.set)
+    d = load_diagram(_diagram_file(a.diagram), sets)
+    inputs = input_files(d, sets)
+    for path, option in ((out, "-o"), (rrd, "--rrd")):
+        if path is not None:
+            same_as(path, inputs, option)
+    spawn_rrd = None
+    if a.spawn:
+        from .rerun_export import default_rrd, has_display
+
+        if not has_display() and rrd is None:
+            spawn_rrd = check_output(default_rrd(d), (".rrd",), inputs, option="--spawn")
+    model = compile_diagram(d)
+    check_trace_size(model, max_values)
+    names = expected_names(model)
+    _check_show(a.show, names)
+    if (rrd or a.spawn) and d.views is not None:
+        from .rerun_export import parse_views
+
+        parse_views(d.views, names)  # bad views before the run, not after it
     t0 = time.perf_counter()
-    trace = simulate(compile_diagram(d))
+    trace = simulate(model)
     wall = time.perf_counter() - t0
+    _check_show(a.show, trace.names)  # the estimate above should agree; be sure
+    if out is not None:
+        trace.save(out, wall_time=a.wall_time)
     s = trace.stats
-    print(
-        f"{d.name}: t = {trace.t[0]:g} .. {trace.t[-1]:g} s, {len(trace.t)} samples, "
+    say(
+        f"{escape(d.name)}: t = {trace.t[0]:g} .. {trace.t[-1]:g} s, {len(trace.t)} samples, "
         f"solver {d.experiment.solver}"
     )
-    print(
+    say(
         f"  steps {s['steps']}, rhs evaluations {s['rhs_evaluations']}, "
         f"time events {s['time_events']}, state events {s['state_events']}, wall {wall:.3f} s"
     )
-    for n in a.show or []:
-        if n not in trace:
-            from .errors import suggest
-
-            hint = suggest(n, trace.names) or "write block.variable (see 'blockflow doc TYPE')"
-            raise BlockflowError(f"--show {n!r}: not in the results; {hint}")
-    names = a.show or trace.names[: min(len(trace.names), 12)]
-    width = max(len(n) for n in names) if names else 0
-    for n in names:
+    shown = a.show or trace.names[: min(len(trace.names), 12)]
+    width = max(len(n) for n in shown) if shown else 0
+    for n in shown:
         unit = trace.units.get(n, "")
-        print(f"  {n:<{width}} = {trace[n][-1]:.6g} {unit}")
-    if len(names) < len(trace.names) and not a.show:
-        print(f"  ... {len(trace.names) - len(names)} more (use --show NAME or -o FILE)")
-    if a.output:
-        trace.save(a.output)
-        print(f"wrote {a.output}")
-    if getattr(a, "rrd", None) or getattr(a, "spawn", False):
+        say(f"  {escape(n):<{width}} = {trace[n][-1]:.6g} {unit}")
+    if len(shown) < len(trace.names) and not a.show:
+        say(f"  ... {len(trace.names) - len(shown)} more (use --show NAME or -o FILE)")
+    if out is not None:
+        say(f"wrote {escape(str(a.output))}")
+    if rrd is not None or a.spawn:
         from .rerun_export import export_run
 
-        export_run(trace, d, rrd=a.rrd, spawn=a.spawn)
+        export_run(trace, d, rrd=rrd or spawn_rrd, spawn=a.spawn)
     return 0
 
 
 @command("check")
 def _check(a: argparse.Namespace) -> int:
     from . import compile_diagram, load_diagram
+    from .trace import check_trace_size, trace_size
 
-    d = load_diagram(a.diagram, parse_sets(a.set))
+    max_values = _max(a.max_values, "--max-values")
+    d = load_diagram(_diagram_file(a.diagram), parse_sets(a.set))
     m = compile_diagram(d)
+    check_trace_size(m, max_values)
+    samples, values = trace_size(m)
     counts = [
         (len(d.instances), "block"),
         (len(d.connections), "connection"),
@@ -87,7 +251,7 @@ def _check(a: argparse.Namespace) -> int:
         (len(m.event_owners), "zero-crossing function"),
     ]
     text = ", ".join(f"{n} {what}{'' if n == 1 else 's'}" for n, what in counts)
-    print(f"{a.diagram}: ok ({text})")
+    say(f"{escape(a.diagram)}: ok ({text}; trace ~{samples:.3g} samples, {values:.3g} values)")
     return 0
 
 
@@ -97,9 +261,11 @@ def _blocks(a: argparse.Namespace) -> int:
 
     reg = registry()
     width = max(len(c) for c in reg)
+    lines = []
     for code, cls in reg.items():
         doms = sorted({p.domain for p in cls.ports})
-        print(f"{code:<{width}}  {cls.library:<10} {'/'.join(doms):<22} {cls.description}")
+        lines.append(f"{code:<{width}}  {cls.library:<10} {'/'.join(doms):<22} {cls.description}")
+    say("\n".join(lines))
     return 0
 
 
@@ -111,34 +277,97 @@ def _doc(a: argparse.Namespace) -> int:
 
     cls = registry().get(a.type)
     if cls is None:
+        shown = a.type if len(a.type) <= 80 else a.type[:77] + "..."
         raise BlockflowError(
-            f"unknown block type {a.type!r}; "
-            f"{suggest(a.type, registry()) or 'run blockflow blocks'}"
+            f"unknown block type {shown!r}; "
+            f"{suggest(a.type[:80], registry()) or 'run blockflow blocks'}"
         )
-    print(block_doc(cls))
+    say(block_doc(cls))
     return 0
 
 
 @command("sweep")
 def _sweep(a: argparse.Namespace) -> int:
     from .loader import load_file
-    from .sweep import print_progress, run_sweep, sweep_specs, write_sweep
+    from .sweep import (
+        execute_sweep,
+        failure_report,
+        run_files,
+        sweep_specs,
+        validate_sweep,
+        write_summary,
+    )
+    from .trace import check_output, same_as
 
-    source = a.sweep_file or a.diagram
-    specs = sweep_specs(load_file(source).get("sweep"), source)
-    runs = run_sweep(a.diagram, specs, jobs=a.jobs, progress=print_progress)
-    out = a.out or f"{a.diagram.rsplit('.', 1)[0]}_sweep"
-    summary = write_sweep(runs, out)
-    print(f"{len(runs)} runs -> {summary}")
-    if a.rrd:
+    # options first (milliseconds), then the sweep section, then every set: before any run
+    max_values = _max(a.max_values, "--max-values")
+    max_runs = _max(a.max_runs, "--max-runs")
+    if a.jobs is not None and a.jobs < 1:
+        raise BlockflowError(f"--jobs {a.jobs}: expected at least 1 worker")
+    rrd = check_output(a.rrd, (".rrd",), option="--rrd")
+    if a.out is not None and not a.out.strip():
+        raise BlockflowError("--out: empty folder name")
+    out_dir = Path(a.out or f"{a.diagram.rsplit('.', 1)[0]}_sweep")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise BlockflowError(f"--out {a.out or out_dir}: exists and is not a folder")
+    diagram = _diagram_file(a.diagram)
+    source = _diagram_file(a.sweep_file, "sweep file") if a.sweep_file else diagram
+    specs = sweep_specs(
+        load_file(source).get("sweep"), source, max_runs=max_runs if max_runs else 2**63
+    )
+    files = run_files(specs)
+    from .diagram import load_diagram
+
+    # the files the runs read (sets override globals, not file names: the first set tells)
+    inputs = [Path(source), *input_files(load_diagram(diagram, specs[0].overrides))]
+    outputs = [out_dir / f for f in files] + [out_dir / "summary.csv"]
+    for path in outputs:
+        same_as(path, inputs, "--out")
+    if rrd is not None:
+        same_as(rrd, inputs, "--rrd")
+    validate_sweep(diagram, specs, max_values)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    count = [0]
+
+    def on_result(k: int, spec, result) -> None:
+        count[0] += 1
+        head = f"[{count[0]}/{len(specs)}] {escape(spec.label)}"
+        if isinstance(result, str):
+            first = (result.strip().splitlines() or [""])[0]
+            say(f"{head}  FAILED: {_message(first)}", file=sys.stderr)
+        else:
+            result.to_npz(out_dir / files[k], wall_time=a.wall_time)
+            say(f"{head}  ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+
+    outcome = execute_sweep(diagram, specs, a.jobs, on_result=on_result, max_values=max_values)
+    summary = write_summary(outcome, out_dir, wall_time=a.wall_time)
+    if outcome.interrupted:
+        say(
+            f"interrupted: {len(outcome.traces)} of {len(specs)} runs finished, kept in "
+            f"{escape(str(summary))}",
+            file=sys.stderr,
+        )
+        return 130
+    say(f"{len(outcome.traces)} runs -> {escape(str(summary))}")
+    if rrd is not None and outcome.traces:
         from .rerun_export import runs_to_rerun
 
-        runs_to_rerun([(s.label, t) for s, t in runs], a.rrd)
-        print(f"wrote {a.rrd}")
+        runs_to_rerun([(s.label, t) for s, t in outcome.runs], rrd)
+        say(f"wrote {escape(str(rrd))}")
+    if outcome.errors:
+        raise BlockflowError(failure_report(outcome))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .sweep import MAX_SWEEP_RUNS
+    from .trace import MAX_TRACE_VALUES
+
+    limit_help = (
+        f"refuse a run whose trace would exceed N values (samples x recorded variables; "
+        f"default {MAX_TRACE_VALUES:.0e}, about {8 * MAX_TRACE_VALUES / 2**30:.2g} GiB; 'none')"
+    )
     p = argparse.ArgumentParser(prog="blockflow", description=__doc__.splitlines()[0])
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True)
@@ -153,17 +382,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("-o", "--output", help="write the trace (.npz or .csv)")
     r.add_argument("--show", action="append", metavar="VAR", help="variables to print")
-    r.add_argument("--rrd", help="write a Rerun recording")
+    r.add_argument("--rrd", help="write a Rerun recording (.rrd)")
     r.add_argument("--spawn", action="store_true", help="open the Rerun viewer live")
+    r.add_argument("--max-values", default=str(MAX_TRACE_VALUES), metavar="N", help=limit_help)
+    r.add_argument(
+        "--wall-time", action="store_true", help="store the wall time in the .npz (not by default)"
+    )
     c = sub.add_parser("check", help="validate a diagram (exit code 0 or 1)")
     c.add_argument("diagram")
     c.add_argument("--set", action="append", metavar="NAME=VALUE")
+    c.add_argument("--max-values", default=str(MAX_TRACE_VALUES), metavar="N", help=limit_help)
     w = sub.add_parser("sweep", help="run a diagram over sets of global values")
     w.add_argument("diagram")
     w.add_argument("--sweep-file", help="YAML file with a sweep: section (default: the diagram's)")
     w.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
     w.add_argument("--out", help="output folder (default: <diagram>_sweep/)")
     w.add_argument("--rrd", help="also write all runs overlaid in one Rerun recording")
+    w.add_argument("--max-values", default=str(MAX_TRACE_VALUES), metavar="N", help=limit_help)
+    w.add_argument(
+        "--max-runs",
+        default=str(MAX_SWEEP_RUNS),
+        metavar="N",
+        help=f"refuse a sweep of more than N runs (default {MAX_SWEEP_RUNS:.0e}; 'none')",
+    )
+    w.add_argument("--wall-time", action="store_true", help="store wall times (npz, summary.csv)")
     sub.add_parser("blocks", help="list the block library")
     d = sub.add_parser("doc", help="document one block type")
     d.add_argument("type")
@@ -186,24 +428,48 @@ def _register_rerun() -> None:
 _register_rerun()
 
 
+def _error(text: str) -> None:
+    say(f"error: {_message(text)}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    a = parser.parse_args(argv)
+    _ARGV[:] = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in _ARGV[:1] or (argv is None and "--debug" in sys.argv[1:2])
     try:
+        parser = build_parser()
+        a = parser.parse_args(argv)
+        debug = a.debug
         return COMMANDS[a.command](a)
-    except BlockflowError as exc:
-        if a.debug:
-            raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    except (OSError, ValueError) as exc:
-        if a.debug:
-            raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    except SystemExit:
+        raise  # argparse: usage errors (2), --help (0)
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        if debug:
+            raise
+        say("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (| head): nothing left to say
+        if debug:
+            raise
+        _drop_stdout()
+        return 0
+    except (BlockflowError, OSError, ValueError) as exc:
+        if debug:
+            raise
+        _error(str(exc))
+        return 1
+    except MemoryError:
+        if debug:
+            raise
+        _error("out of memory (a run too large for this machine? see --max-values)")
+        return 1
+    except Exception as exc:  # noqa: BLE001 - no traceback for any input without --debug
+        if debug:
+            raise
+        _error(
+            f"internal error: {type(exc).__name__}: {exc} "
+            "(a bug in blockflow: rerun with --debug for the traceback and report it)"
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ Each signal is sent with one ``send_columns`` call: per-sample logging is ~400x 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import hashlib
 import os
 import subprocess
 import sys
@@ -28,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .errors import BlockflowError, DiagramError, Location, Problem, suggest
+from .trace import atomic_output
 
 if TYPE_CHECKING:
     from .diagram import Diagram
@@ -346,15 +349,39 @@ def write_recording(
     span = (int(min(starts)[0]), int(max(ends)[0])) if starts else (0, 1)
     blueprint = _blueprint(chosen, queries, span)
 
-    rec = rr.RecordingStream(APP_ID, recording_id=f"{name or 'blockflow'}-{os.getpid()}")
+    # no wall clock in the recording: the id is a digest of the data (identical runs share it,
+    # a different run gets its own), no recording start time, no log_time/log_tick timelines
+    rec = rr.RecordingStream(APP_ID, recording_id=recording_id(runs, name), send_properties=False)
+    rec.set_log_time_enabled(False)
+    rec.set_log_tick_enabled(False)
     sinks = []
     if spawn:
         rr.spawn(port=VIEWER_PORT, connect=False)  # reuses a viewer already on that port
         sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
-    if path is not None:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        sinks.append(rr.FileSink(str(path)))
+    with contextlib.ExitStack() as stack:
+        if path is not None:
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if path.is_dir():
+                raise BlockflowError(f"{path}: is a folder; expected a .rrd file")
+            tmp = stack.enter_context(atomic_output(path))
+            sinks.append(rr.FileSink(str(tmp)))
+        _write(rec, sinks, blueprint, runs, name, order, slot, overlay)
+    return path
+
+
+def recording_id(runs: Sequence[tuple[str | None, Trace]], name: str) -> str:
+    """``<name>-<digest of labels, names, units, times and values>``: deterministic."""
+    h = hashlib.sha256()
+    for label, tr in runs:
+        h.update(repr((label, tr.names, sorted(tr.units.items()))).encode("utf-8", "replace"))
+        h.update(np.ascontiguousarray(tr.t, dtype=np.float64).tobytes())
+        for v in tr.values.values():
+            h.update(np.ascontiguousarray(v, dtype=np.float64).tobytes())
+    return f"{name or 'blockflow'}-{h.hexdigest()[:16]}"
+
+
+def _write(rec, sinks, blueprint, runs, name, order, slot, overlay) -> None:
     rec.set_sinks(*sinks, default_blueprint=blueprint)
     try:
         if name:
@@ -374,7 +401,6 @@ def write_recording(
         rec.flush()
     finally:
         rec.disconnect()
-    return path
 
 
 def trace_to_rerun(trace: Trace, path: str | Path, views: Any = None) -> Path:
@@ -476,9 +502,15 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
 
 
 def cli_view(a: argparse.Namespace) -> int:
-    if a.screenshot:
+    if a.screenshot is not None:
         from .rerun_screenshot import screenshot
+        from .trace import check_output
 
-        print(f"wrote {screenshot(a.file, a.screenshot)}")
+        png = check_output(a.screenshot, (".png",), [a.file], option="--screenshot")
+        if not Path(a.file).is_file():
+            raise BlockflowError(f"{a.file}: no such recording")
+        from .cli import escape, say
+
+        say(f"wrote {escape(str(screenshot(a.file, png)))}")
         return 0
     return view_file(a.file, serve_web=a.serve_web)

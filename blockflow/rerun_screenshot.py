@@ -7,7 +7,9 @@ Needs a Vulkan driver (Debian: ``mesa-vulkan-drivers``, see ``.ci/install-viewer
 
 from __future__ import annotations
 
+import os
 import socket
+import tempfile
 import time
 from pathlib import Path
 
@@ -33,13 +35,24 @@ def screenshot(rrd: str | Path, png: str | Path, wait: float = 12.0) -> Path:
             f"cannot start the headless viewer ({exc}); it needs a Vulkan driver: "
             "install Debian's mesa-vulkan-drivers (.ci/install-viewer.sh)"
         ) from None
+    # the picture goes to a temporary file next to ``png``, which it replaces only once it is
+    # there: an existing ``png`` survives a failed or interrupted shot
+    fd, name = tempfile.mkstemp(prefix=f".{png.name}.", suffix=".png", dir=png.parent)
+    os.close(fd)
+    tmp = Path(name)
     try:
+        tmp.unlink()  # the viewer writes it; an empty file must not pass for a picture
         client.open(str(rrd.resolve()))
         time.sleep(wait)
-        png.unlink(missing_ok=True)
-        client.save_screenshot(str(png.resolve()))
-    finally:
+        client.save_screenshot(str(tmp.resolve()))
         client.quit()
-    if not png.is_file():
-        raise BlockflowError(f"the headless viewer wrote no screenshot to {png}")
+        client = None
+        if not tmp.is_file() or tmp.stat().st_size == 0:
+            raise BlockflowError(f"the headless viewer wrote no screenshot to {png}")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, png)
+    finally:
+        if client is not None:
+            client.quit()
+        tmp.unlink(missing_ok=True)
     return png

@@ -5,25 +5,36 @@ global values; every set is one run with those globals overridden.
     sweep: {mode: zip,  values: {ps: [5 MPa, 9 MPa], f: [200 Hz, 600 Hz]}}
     sweep: {sets: {A1: {ps: 5 MPa}, A2: {ps: 7 MPa}}}
 
-Runs go to worker processes (one per core by default) and come back as Traces.
+Runs go to worker processes (one per core by default) and come back as Traces.  A run that
+fails is reported with its label while the others complete; Ctrl-C (to the whole process group
+or to the parent alone) stops the workers and keeps the runs that had finished.
 """
 
 from __future__ import annotations
 
 import csv
-import itertools
+import hashlib
+import math
 import os
 import re
+import signal
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import DiagramError, Location, Problem
+from .errors import BlockflowError, DiagramError, Location, Problem, suggest
 from .loader import Node, load_file
-from .trace import Trace
+from .trace import MAX_TRACE_VALUES, Trace, atomic_output
+
+#: a sweep that expands to more runs is refused before any run (``blockflow sweep --max-runs``)
+MAX_SWEEP_RUNS = 10**5
+SWEEP_KEYS = ("mode", "values", "sets")
+MODES = ("grid", "zip", "sets")
+#: longest run file name (most file systems allow 255 bytes)
+_MAX_NAME = 200
 
 
 @dataclass(frozen=True)
@@ -36,12 +47,17 @@ def _text(node: Node) -> str:
     return str(node.value)
 
 
-def sweep_specs(node: Node | None, file: str) -> list[RunSpec]:
-    """The runs a ``sweep:`` node declares, in declaration order."""
+def _bad(msg: str, loc: Location, expected: str, got: str, hint: str | None = None):
+    return Problem("sweep.invalid", "sweep", msg, loc, expected, got, hint)
 
-    def bad(msg: str, loc: Location, expected: str, got: str) -> DiagramError:
-        return DiagramError([Problem("sweep.invalid", "sweep", msg, loc, expected, got)])
 
+def _scalar(node: Node) -> bool:
+    return not node.is_map and not node.is_list and node.value is not None
+
+
+def sweep_specs(node: Node | None, file: str, max_runs: int = MAX_SWEEP_RUNS) -> list[RunSpec]:
+    """The runs a ``sweep:`` node declares, in declaration order.  Every problem of the section
+    is located (file:line:col); more than ``max_runs`` runs is refused before expansion."""
     if node is None:
         raise DiagramError(
             [
@@ -56,45 +72,168 @@ def sweep_specs(node: Node | None, file: str) -> list[RunSpec]:
             ]
         )
     if not node.is_map:
-        raise bad("must be a mapping", node.loc, "{mode:, values:} or {sets:}", repr(node.plain()))
-    if "sets" in node.value:
-        sets = node.value["sets"]
-        if not sets.is_map:
-            raise bad(
-                "'sets' must map a label to globals",
-                sets.loc,
-                "{A1: {ps: 5 MPa}}",
-                repr(sets.plain()),
-            )
-        return [
-            RunSpec(label, {k: _text(v) for k, v in s.value.items()})
-            for label, s in sets.value.items()
-        ]
-    values = node.get("values")
-    if values is None or not values.is_map:
-        raise bad(
-            "needs 'values' or 'sets'", node.loc, "values: {name: [v1, v2]}", repr(node.plain())
+        raise DiagramError(
+            [_bad("must be a mapping", node.loc, "{mode:, values:} or {sets:}", repr(node.plain()))]
         )
+    problems: list[Problem] = []
+    for key in node.value:
+        if key not in SWEEP_KEYS:
+            problems.append(
+                _bad(
+                    f"unknown key {key!r}",
+                    node.key_locs.get(key, node.loc),
+                    ", ".join(SWEEP_KEYS),
+                    repr(key),
+                    suggest(key, SWEEP_KEYS),
+                )
+            )
+    mode_node = node.get("mode")
+    mode = None
+    if mode_node is not None:
+        mode = mode_node.value
+        if not isinstance(mode, str) or mode not in MODES:
+            problems.append(
+                _bad(
+                    "unknown mode",
+                    mode_node.loc,
+                    " | ".join(MODES),
+                    repr(mode),
+                    suggest(str(mode), MODES),
+                )
+            )
+            mode = None
+    has_sets, has_values = "sets" in node.value, "values" in node.value
+    if has_sets and has_values:
+        problems.append(
+            _bad("'sets' and 'values' exclude each other", node.loc, "one of them", "both")
+        )
+    elif not has_sets and not has_values:
+        problems.append(
+            _bad(
+                "needs 'values' or 'sets'", node.loc, "values: {name: [v1, v2]}", repr(node.plain())
+            )
+        )
+    if problems:
+        raise DiagramError(problems)
+    if has_sets:
+        if mode not in (None, "sets"):
+            raise DiagramError(
+                [
+                    _bad(
+                        f"mode {mode!r} needs 'values'",
+                        mode_node.loc,
+                        "mode: sets (or none)",
+                        repr(mode),
+                    )
+                ]
+            )
+        return _sets(node.value["sets"], max_runs)
+    if mode == "sets":
+        raise DiagramError(
+            [_bad("mode 'sets' needs 'sets'", mode_node.loc, "sets: {...}", "values")]
+        )
+    return _values(node.value["values"], mode or "grid", max_runs)
+
+
+def _sets(sets: Node, max_runs: int) -> list[RunSpec]:
+    if not sets.is_map or not sets.value:
+        raise DiagramError(
+            [
+                _bad(
+                    "'sets' must map a label to globals",
+                    sets.loc,
+                    "{A1: {ps: 5 MPa}}",
+                    repr(sets.plain()),
+                )
+            ]
+        )
+    if len(sets.value) > max_runs:
+        raise DiagramError([_too_many(len(sets.value), max_runs, sets.loc)])
+    problems: list[Problem] = []
+    specs = []
+    for label, s in sets.value.items():
+        if not s.is_map or not s.value:
+            problems.append(
+                _bad(
+                    f"set {label!r} must map globals to values",
+                    s.loc,
+                    "{ps: 5 MPa}",
+                    repr(s.plain()),
+                )
+            )
+            continue
+        for name, v in s.value.items():
+            if not _scalar(v):
+                problems.append(
+                    _bad(
+                        f"set {label!r}: {name!r} must be one value",
+                        v.loc,
+                        "a value (5 MPa)",
+                        repr(v.plain()),
+                    )
+                )
+        specs.append(RunSpec(label, {k: _text(v) for k, v in s.value.items()}))
+    if problems:
+        raise DiagramError(problems)
+    return specs
+
+
+def _values(values: Node, mode: str, max_runs: int) -> list[RunSpec]:
+    if not values.is_map or not values.value:
+        raise DiagramError(
+            [
+                _bad(
+                    "'values' must map globals to lists",
+                    values.loc,
+                    "values: {name: [v1, v2]}",
+                    repr(values.plain()),
+                )
+            ]
+        )
+    problems: list[Problem] = []
     lists: dict[str, list[str]] = {}
     for name, vnode in values.value.items():
         items = vnode.value if vnode.is_list else [vnode]
+        if not items:
+            problems.append(_bad(f"{name!r}: empty list", vnode.loc, "at least one value", "[]"))
+        for item in items:
+            if not _scalar(item):
+                problems.append(
+                    _bad(
+                        f"{name!r}: a value must be a number or a quantity",
+                        item.loc,
+                        "5 MPa",
+                        repr(item.plain()),
+                    )
+                )
         lists[name] = [_text(i) for i in items]
-    mode = str(node.value["mode"].value) if "mode" in node.value else "grid"
-    if mode == "grid":
-        combos = list(itertools.product(*lists.values()))
-    elif mode == "zip":
+    if problems:
+        raise DiagramError(problems)
+    if mode == "zip":
         lengths = {len(v) for v in lists.values()}
         if len(lengths) != 1:
-            raise bad(
-                "zip needs lists of equal length",
-                values.loc,
-                "equal lengths",
-                ", ".join(f"{k}: {len(v)}" for k, v in lists.items()),
+            raise DiagramError(
+                [
+                    _bad(
+                        "zip needs lists of equal length",
+                        values.loc,
+                        "equal lengths",
+                        ", ".join(f"{k}: {len(v)}" for k, v in lists.items()),
+                    )
+                ]
             )
+        n = lengths.pop()
+    else:
+        n = math.prod(len(v) for v in lists.values())
+    if n > max_runs:
+        raise DiagramError([_too_many(n, max_runs, values.loc)])
+    names = list(lists)
+    if mode == "zip":
         combos = list(zip(*lists.values(), strict=True))
     else:
-        raise bad("unknown mode", node.value["mode"].loc, "grid | zip", repr(mode))
-    names = list(lists)
+        import itertools
+
+        combos = list(itertools.product(*lists.values()))
     return [
         RunSpec(
             ", ".join(f"{n}={v}" for n, v in zip(names, c, strict=True)),
@@ -104,10 +243,162 @@ def sweep_specs(node: Node | None, file: str) -> list[RunSpec]:
     ]
 
 
-def _run_one(path: str, overrides: dict[str, str]) -> Trace:
+def _too_many(n: int, limit: int, loc: Location) -> Problem:
+    return _bad(
+        f"expands to {n:,} runs, over the limit of {limit:,}",
+        loc,
+        f"at most {limit:,} runs",
+        f"{n:,}",
+        "fewer values, mode: zip, or raise the limit with --max-runs N",
+    )
+
+
+# ---- file names ----------------------------------------------------------------------------
+def slug(label: str) -> str:
+    """The file name stem of a run: ``ps=7 MPa`` -> ``ps=7_MPa`` (long ones end in a hash)."""
+    s = re.sub(r"[^A-Za-z0-9.=_-]+", "_", label).strip("_.") or "run"
+    if len(s) > _MAX_NAME:
+        s = (
+            s[: _MAX_NAME - 11]
+            + "-"
+            + hashlib.sha1(label.encode("utf-8", "replace")).hexdigest()[:10]
+        )
+    return s
+
+
+def run_files(specs: list[RunSpec]) -> list[str]:
+    """``<slug>.npz`` per run; two labels with one file name (ignoring case: macOS and Windows
+    file systems) are an error before any run."""
+    seen: dict[str, str] = {}
+    clashes = []
+    for spec in specs:
+        name = slug(spec.label) + ".npz"
+        if name.lower() in seen:
+            clashes.append(f"{seen[name.lower()]!r} and {spec.label!r} -> {name}")
+        else:
+            seen[name.lower()] = spec.label
+    if clashes:
+        raise BlockflowError(
+            "sweep: runs would write the same file: "
+            + "; ".join(clashes)
+            + "; give the sets distinct labels (letters, digits, . = _ -)"
+        )
+    return [slug(s.label) + ".npz" for s in specs]
+
+
+# ---- running -------------------------------------------------------------------------------
+@dataclass
+class SweepOutcome:
+    """What a sweep produced: the traces of the runs that finished, the error of those that
+    failed (by index into ``specs``), and whether Ctrl-C stopped it."""
+
+    specs: list[RunSpec]
+    traces: dict[int, Trace] = field(default_factory=dict)
+    errors: dict[int, str] = field(default_factory=dict)
+    interrupted: bool = False
+
+    @property
+    def runs(self) -> list[tuple[RunSpec, Trace]]:
+        return [(s, self.traces[k]) for k, s in enumerate(self.specs) if k in self.traces]
+
+
+def _run_one(path: str, overrides: dict[str, str], max_values: float | None = MAX_TRACE_VALUES):
+    """In a worker: a Trace, or the error text (exceptions with custom constructors do not
+    survive pickling, and a failed run must not take the sweep down)."""
     from . import run
 
-    return run(path, overrides)
+    try:
+        return run(path, overrides, max_values=max_values)
+    except Exception as exc:  # noqa: BLE001 - every failure becomes that run's report
+        return f"{type(exc).__name__}: {exc}" if not isinstance(exc, BlockflowError) else str(exc)
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C goes to the whole process group: the parent alone decides what happens
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def validate_sweep(diagram: str, specs: list[RunSpec], max_values: float | None) -> None:
+    """Load every set and check its trace size before spending time on any run."""
+    from . import compile_diagram
+    from .diagram import load_diagram
+    from .trace import check_trace_size
+
+    model = None
+    for spec in specs:
+        d = load_diagram(diagram, spec.overrides)
+        if model is None:
+            model = compile_diagram(d)  # sets change values, not the structure
+        model.diagram = d
+        check_trace_size(model, max_values)
+
+
+def execute_sweep(
+    diagram: str | Path,
+    specs: list[RunSpec],
+    jobs: int | None = None,
+    progress: Callable[[int, int, RunSpec, float], None] | None = None,
+    on_result: Callable[[int, RunSpec, Trace | str], None] | None = None,
+    max_values: float | None = MAX_TRACE_VALUES,
+) -> SweepOutcome:
+    """Run every spec; failures and Ctrl-C are recorded in the outcome, not raised.
+    ``on_result(index, spec, trace or error text)`` is called as each run ends."""
+    diagram = str(diagram)
+    out = SweepOutcome(list(specs))
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(specs)))
+    t0 = time.perf_counter()
+
+    def done(k: int, result: Trace | str) -> None:
+        if isinstance(result, Trace):
+            out.traces[k] = result
+        else:
+            out.errors[k] = result
+        if on_result:
+            on_result(k, specs[k], result)
+        if progress:
+            progress(
+                len(out.traces) + len(out.errors), len(specs), specs[k], time.perf_counter() - t0
+            )
+
+    if jobs == 1:
+        try:
+            for k, spec in enumerate(specs):
+                done(k, _run_one(diagram, spec.overrides, max_values))
+        except KeyboardInterrupt:
+            out.interrupted = True
+        return out
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
+    futures: dict[Future, int] = {}
+    try:
+        futures = {
+            pool.submit(_run_one, diagram, s.overrides, max_values): k for k, s in enumerate(specs)
+        }
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                try:
+                    result = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a worker died (killed, out of memory)
+                    result = f"the worker process failed: {type(exc).__name__}: {exc}"
+                done(futures[fut], result)
+    except KeyboardInterrupt:
+        out.interrupted = True
+        _stop(pool)
+    finally:
+        pool.shutdown(wait=not out.interrupted, cancel_futures=True)
+    return out
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the workers now (they ignore SIGINT)."""
+    for fut in list(getattr(pool, "_pending_work_items", {}).values()):
+        fut.future.cancel()
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.join(timeout=5)
 
 
 def run_sweep(
@@ -115,63 +406,82 @@ def run_sweep(
     specs: list[RunSpec] | None = None,
     jobs: int | None = None,
     progress: Callable[[int, int, RunSpec, float], None] | None = None,
+    max_values: float | None = MAX_TRACE_VALUES,
 ) -> list[tuple[RunSpec, Trace]]:
-    """Run every spec (default: the diagram's own sweep) and return (spec, trace) in order."""
+    """Run every spec (default: the diagram's own sweep) and return (spec, trace) in order;
+    raises BlockflowError naming every failed run (KeyboardInterrupt if interrupted)."""
     diagram = str(diagram)
     if specs is None:
         specs = sweep_specs(load_file(diagram).get("sweep"), diagram)
-    # validate every set before spending time on any run
-    from .diagram import load_diagram
-
-    for spec in specs:
-        load_diagram(diagram, spec.overrides)
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(specs)))
-    results: dict[int, Trace] = {}
-    t0 = time.perf_counter()
-    if jobs == 1:
-        for k, spec in enumerate(specs):
-            results[k] = _run_one(diagram, spec.overrides)
-            if progress:
-                progress(len(results), len(specs), spec, time.perf_counter() - t0)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(_run_one, diagram, s.overrides): k for k, s in enumerate(specs)}
-            for fut in as_completed(futures):
-                k = futures[fut]
-                results[k] = fut.result()
-                if progress:
-                    progress(len(results), len(specs), specs[k], time.perf_counter() - t0)
-    return [(spec, results[k]) for k, spec in enumerate(specs)]
+    validate_sweep(diagram, specs, max_values)
+    out = execute_sweep(diagram, specs, jobs, progress, max_values=max_values)
+    if out.interrupted:
+        raise KeyboardInterrupt
+    if out.errors:
+        raise BlockflowError(failure_report(out))
+    return out.runs
 
 
-def slug(label: str) -> str:
-    return re.sub(r"[^A-Za-z0-9.=_-]+", "_", label).strip("_") or "run"
+def failure_report(out: SweepOutcome) -> str:
+    lines = [f"{len(out.errors)} of {len(out.specs)} runs failed:"]
+    for k in sorted(out.errors):
+        first = out.errors[k].strip().splitlines() or [""]
+        lines.append(f"  {out.specs[k].label}: " + " / ".join(x.strip() for x in first))
+    return "\n".join(lines)
 
 
-def write_sweep(runs: list[tuple[RunSpec, Trace]], out_dir: str | Path) -> Path:
-    """Every run's trace as ``<label>.npz`` plus ``summary.csv`` (globals, final values, stats)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    names = runs[0][1].names if runs else []
-    keys = sorted({k for spec, _ in runs for k in spec.overrides})
-    with open(out / "summary.csv", "w", newline="") as fh:
+# ---- writing -------------------------------------------------------------------------------
+def write_summary(out: SweepOutcome, out_dir: str | Path, wall_time: bool = False) -> Path:
+    """``summary.csv``: one row per run (globals, final values, solver counts, status)."""
+    out_dir = Path(out_dir)
+    files = run_files(out.specs)
+    first = next(iter(out.traces.values()), None)
+    names = first.names if first is not None else []
+    keys = sorted({k for spec in out.specs for k in spec.overrides})
+    path = out_dir / "summary.csv"
+    with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(
             ["run", "file"]
             + keys
             + [f"final {n}" for n in names]
-            + ["steps", "rhs_evaluations", "wall_time"]
+            + ["steps", "rhs_evaluations"]
+            + (["wall_time"] if wall_time else [])
+            + ["status"]
         )
-        for spec, tr in runs:
-            fname = slug(spec.label) + ".npz"
-            tr.to_npz(out / fname)
-            w.writerow(
-                [spec.label, fname]
-                + [spec.overrides.get(k, "") for k in keys]
-                + [repr(tr.final(n)) for n in names]
-                + [tr.stats["steps"], tr.stats["rhs_evaluations"], f"{tr.stats['wall_time']:.4f}"]
-            )
-    return out / "summary.csv"
+        for k, spec in enumerate(out.specs):
+            tr = out.traces.get(k)
+            row = [spec.label, files[k] if tr is not None else ""]
+            row += [spec.overrides.get(n, "") for n in keys]
+            if tr is not None:
+                row += [repr(tr.final(n)) if n in tr else "" for n in names]
+                row += [tr.stats.get("steps", ""), tr.stats.get("rhs_evaluations", "")]
+                row += [f"{tr.stats.get('wall_time', 0.0):.4f}"] if wall_time else []
+                status = "ok"
+            else:
+                row += [""] * (len(names) + 2 + wall_time)
+                status = (
+                    "failed: " + " / ".join(out.errors[k].strip().splitlines())
+                    if k in out.errors
+                    else "not run (interrupted)"
+                )
+            w.writerow(row + [status])
+    return path
+
+
+def write_sweep(
+    runs: list[tuple[RunSpec, Trace]], out_dir: str | Path, wall_time: bool = False
+) -> Path:
+    """Every run's trace as ``<label>.npz`` plus ``summary.csv`` (globals, final values, stats)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    specs = [s for s, _ in runs]
+    files = run_files(specs)
+    for (_, tr), name in zip(runs, files, strict=True):
+        tr.to_npz(out_dir / name, wall_time=wall_time)
+    return write_summary(
+        SweepOutcome(specs, {k: tr for k, (_, tr) in enumerate(runs)}), out_dir, wall_time
+    )
 
 
 def print_progress(done: int, total: int, spec: RunSpec, elapsed: float) -> None:

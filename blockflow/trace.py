@@ -2,13 +2,29 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
+import math
+import os
+import tempfile
+import zipfile
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .errors import BlockflowError
+
+#: a run whose trace would hold more values (samples x recorded variables) is refused before it
+#: starts; raise it with ``blockflow run --max-values N`` or ``blockflow.run(..., max_values=N)``
+MAX_TRACE_VALUES = 10**8
+#: result formats by suffix
+TRACE_SUFFIXES = (".npz", ".csv")
+#: the date every NPZ member carries (zip's earliest): identical runs give identical bytes
+_ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
 
 
 @dataclass
@@ -55,25 +71,36 @@ class Trace:
         return np.interp(times, self.t, self.values[name])
 
     # ---- export ----------------------------------------------------------------------------
-    def to_npz(self, path: str | Path) -> None:
+    def to_npz(self, path: str | Path, *, wall_time: bool = False) -> None:
+        """NPZ (numpy's ``savez`` layout, readable by ``np.load``), written atomically, with
+        fixed member dates; ``stats['wall_time']`` only when asked for (it varies run to run)."""
+        stats = dict(self.stats)
+        if not wall_time:
+            stats.pop("wall_time", None)
         meta = {
             "name": self.name,
             "units": self.units,
             "diagram": self.diagram,
             "parameters": self.parameters,
-            "stats": self.stats,
+            "stats": stats,
             "status": self.status,
             "message": self.message,
             "names": self.names,
         }
-        arrays = {f"v{k}": v for k, v in enumerate(self.values.values())}
-        np.savez(path, t=self.t, meta=np.array(json.dumps(meta, default=str)), **arrays)
+        arrays = {"t": self.t, "meta": np.array(json.dumps(meta, default=str))}
+        arrays.update({f"v{k}": v for k, v in enumerate(self.values.values())})
+        with atomic_output(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED) as zf:
+            for key, val in arrays.items():
+                info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_EPOCH)
+                info.external_attr = 0o644 << 16
+                with zf.open(info, "w", force_zip64=True) as fh:
+                    np.lib.format.write_array(fh, np.asanyarray(val), allow_pickle=False)
 
     def to_csv(self, path: str | Path) -> None:
         header = ["time [s]"] + [
             f"{n} [{self.units[n]}]" if self.units[n] else n for n in self.names
         ]
-        with open(path, "w", newline="") as fh:
+        with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
             cols = [self.t] + list(self.values.values())
@@ -87,12 +114,12 @@ class Trace:
 
         return trace_to_rerun(self, path, views)
 
-    def save(self, path: str | Path) -> None:
+    def save(self, path: str | Path, *, wall_time: bool = False) -> None:
         path = Path(path)
         if path.suffix == ".csv":
             self.to_csv(path)
         elif path.suffix == ".npz":
-            self.to_npz(path)
+            self.to_npz(path, wall_time=wall_time)
         else:
             raise ValueError(f"{path}: unknown result format; expected .npz or .csv")
 
@@ -128,3 +155,120 @@ class Trace:
             units[name] = unit.rstrip("]")
         values = {n: data[:, k + 1] for k, n in enumerate(names)}
         return cls(data[:, 0], values, units, name=path.stem)
+
+
+# ---- writing results safely ------------------------------------------------------------------
+@contextlib.contextmanager
+def atomic_output(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on success it replaces ``path`` in one step
+    (``os.replace``), on any exception or Ctrl-C it is removed: ``path`` is either its old self
+    or complete, never truncated."""
+    path = Path(path)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent or ".")
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a result is an ordinary file
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def _identity(path: Path) -> tuple[Path, tuple[int, int] | None]:
+    try:
+        st = path.stat()
+        ino = (st.st_dev, st.st_ino)
+    except OSError:
+        ino = None
+    return path.resolve(), ino
+
+
+def check_output(
+    path: str | Path | None,
+    suffixes: Iterable[str],
+    inputs: Iterable[str | Path] = (),
+    option: str = "-o",
+) -> Path | None:
+    """Refuse an output path before any work: empty, another suffix, a folder, a missing or
+    unwritable folder, or the same file as one of ``inputs`` (resolved path or same inode:
+    symlinks and hard links count).  Returns the path (None for None)."""
+    if path is None:
+        return None
+    suffixes = tuple(suffixes)
+    want = " or ".join(suffixes)
+    text = str(path)
+    if not text.strip():
+        raise BlockflowError(f"{option}: empty file name; expected a {want} file")
+    out = Path(text)
+    if out.suffix not in suffixes:
+        raise BlockflowError(
+            f"{option} {text}: unknown format {out.suffix or '(no suffix)'!r}; expected {want}"
+        )
+    if out.is_dir():
+        raise BlockflowError(f"{option} {text}: is a folder; expected a {want} file")
+    if out.exists() and not out.is_file():
+        raise BlockflowError(f"{option} {text}: not a regular file")
+    folder = out.parent
+    if not folder.is_dir():
+        raise BlockflowError(f"{option} {text}: no such folder {str(folder)!r}; create it first")
+    try:  # os.access says yes to root everywhere; a real file says whether it can be made
+        fd, probe = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise BlockflowError(
+            f"{option} {text}: cannot write into the folder {str(folder)!r}: {exc.strerror or exc}"
+        ) from None
+    same_as(out, inputs, option)
+    return out
+
+
+def same_as(out: Path, inputs: Iterable[str | Path], option: str) -> None:
+    """Raise when ``out`` is one of ``inputs`` (by resolved path or inode)."""
+    where, ino = _identity(out)
+    for item in inputs:
+        other, other_ino = _identity(Path(item))
+        if where == other or (ino is not None and ino == other_ino):
+            raise BlockflowError(
+                f"{option} {out}: is an input of this run ({item}); it would be overwritten "
+                "with results; choose another file"
+            )
+
+
+def trace_size(model: Any, exp: Any = None) -> tuple[int, int]:
+    """(samples, values) a run of ``model`` would record: the print grid plus the time events
+    by the time vector, the states and the recorded outputs (an estimate before the run)."""
+    exp = exp or model.diagram.experiment
+    span = (exp.t_end - exp.t_start) / exp.print_interval
+    samples = (int(span) if math.isfinite(span) else 2**62) + 2 + len(model.time_events)
+    per_sample = 1 + model.n_states + len(model.record_vars)
+    return samples, samples * per_sample
+
+
+def check_trace_size(model: Any, limit: int | float | None = MAX_TRACE_VALUES) -> None:
+    """Refuse a run whose trace would exceed ``limit`` values (None: no limit)."""
+    if limit is None:
+        return
+    samples, values = trace_size(model)
+    if values > limit:
+        exp = model.diagram.experiment
+        raise BlockflowError(
+            f"{model.diagram.file}: the trace would hold ~{samples:.3g} samples x "
+            f"{values // samples} recorded values = {values:.3g} values ({_bytes(8 * values)}), "
+            f"over the limit of {limit:.3g} ({_bytes(8 * limit)}); the print grid is "
+            f"(t_end - t_start) / print_interval = ({exp.t_end:g} - {exp.t_start:g}) / "
+            f"{exp.print_interval:g} s: lengthen experiment.print_interval, keep fewer outputs, "
+            f"or raise the limit with --max-values N"
+        )
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("kiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"

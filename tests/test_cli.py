@@ -6,8 +6,10 @@ no traceback; results written with ``-o`` must load back (``Trace.load``) bit fo
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -116,10 +118,8 @@ def test_output_file_round_trips_exactly(lag_file, tmp_path, suffix, capsys):
     if suffix == ".npz":
         assert back.name == ref.name == "cli_lag"
         assert back.diagram == ref.diagram and back.parameters == ref.parameters
-        assert back.stats.keys() == ref.stats.keys()
-        assert {k: v for k, v in back.stats.items() if k != "wall_time"} == {
-            k: v for k, v in ref.stats.items() if k != "wall_time"
-        }
+        # the wall time varies run to run: not in the file unless asked for (--wall-time)
+        assert back.stats == {k: v for k, v in ref.stats.items() if k != "wall_time"}
 
 
 def test_output_with_unknown_suffix_is_an_error(lag_file, tmp_path, capsys):
@@ -279,3 +279,256 @@ def test_process_exit_codes_for_good_and_bad(lag_file):
     assert good.returncode == 0 and good.stderr == ""
     bad = _cli("check", str(lag_file), "--set", "lag.tau=0 s")
     assert bad.returncode == 1 and "out of bounds" in bad.stderr
+
+
+# ---- hostile command lines -----------------------------------------------------------------------
+# Each attack is a command line with hostile paths, options or values.  The expected outcome is a
+# clean failure: exit code 1 (2 for argparse usage errors), stderr starting with 'error: ', no
+# traceback, no 'internal error', no raw control character, every input file byte-identical and
+# fast (before any simulation).  ``python tests/test_cli.py`` runs the list in real processes
+# (memory limited) and prints the counts.
+
+SLOW = """\
+blockflow: 1
+name: slow
+parameters: {tau: 20 ms}
+blocks:
+  src: {type: CONS00, params: {k: 2}}
+  lag: {type: LAG1, params: {tau: tau}}
+connections:
+  - src.out -> lag.in
+experiment: {t_end: 1 s, print_interval: 1 ms, solver: rk4, step: 2e-6 s}
+"""  # a run of several seconds: every refusal below must come before it starts
+
+HUGE = LAG.replace("print_interval: 1 ms", "print_interval: 1e-9 s").replace("0.1 s", "10 s")
+
+TABLE = """\
+blockflow: 1
+name: table
+blocks:
+  src: {type: TABLE0, params: {table: {file: road.csv, x: t, y: z}}}
+  lag: {type: LAG1, params: {tau: 10 ms}}
+connections:
+  - src.out -> lag.in
+experiment: {t_end: 20 ms, print_interval: 1 ms}
+"""
+
+SWEEPS = {
+    "ok.sweep.yaml": "sweep: {values: {tau: [5 ms, 10 ms]}}\n",
+    "bad_sets.sweep.yaml": "sweep:\n  sets: {A1: 5}\n",
+    "mdoe.sweep.yaml": "sweep:\n  mdoe: zip\n  values: {tau: [5 ms, 10 ms]}\n",
+    "empty.sweep.yaml": "sweep:\n  values: {tau: []}\n",
+    "empty_sets.sweep.yaml": "sweep: {sets: {}}\n",
+    "nested.sweep.yaml": "sweep:\n  values: {tau: [{a: 1}]}\n",
+    "collide.sweep.yaml": "sweep:\n  sets: {'a b': {tau: 5 ms}, 'a_b': {tau: 6 ms}}\n",
+    "many.sweep.yaml": "sweep:\n  values: {"
+    + ", ".join(f"p{k}: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]" for k in range(6))
+    + "}\n",
+    "list.sweep.yaml": "sweep: [1, 2]\n",
+    "zip_uneven.sweep.yaml": "sweep: {mode: zip, values: {tau: [5 ms], k: [1, 2]}}\n",
+}
+
+
+def attack_workspace(root: Path) -> Path:
+    """The files the attacks use (the inputs they must leave alone)."""
+    (root / "lag.yaml").write_text(LAG)
+    (root / "slow.yaml").write_text(SLOW)
+    (root / "huge.yaml").write_text(HUGE)
+    (root / "table.yaml").write_text(TABLE)
+    (root / "road.csv").write_text("t,z\n0,0\n0.01,1\n0.02,1\n")
+    for name, text in SWEEPS.items():
+        (root / name).write_text(text)
+    (root / "dir.npz").mkdir()
+    (root / "dir.rrd").mkdir()
+    (root / "link.csv").symlink_to(root / "slow.yaml")
+    os.link(root / "slow.yaml", root / "hard.npz")
+    os.link(root / "road.csv", root / "road_link.csv")
+    return root
+
+
+# (id, arguments with {d} = the workspace folder)
+ATTACKS: list[tuple[str, list[str]]] = [
+    ("rrd-overwrites-diagram", ["run", "{d}/slow.yaml", "--rrd", "{d}/slow.yaml"]),
+    ("rrd-overwrites-diagram-relative", ["run", "{d}/slow.yaml", "--rrd", "{d}/./x/../slow.yaml"]),
+    ("o-overwrites-diagram", ["run", "{d}/slow.yaml", "-o", "{d}/slow.yaml"]),
+    ("o-symlink-to-diagram", ["run", "{d}/slow.yaml", "-o", "{d}/link.csv"]),
+    ("o-hardlink-to-diagram", ["run", "{d}/slow.yaml", "-o", "{d}/hard.npz"]),
+    ("o-overwrites-table", ["run", "{d}/table.yaml", "-o", "{d}/road.csv"]),
+    ("o-hardlink-to-table", ["run", "{d}/table.yaml", "-o", "{d}/road_link.csv"]),
+    ("o-empty", ["run", "{d}/slow.yaml", "-o", ""]),
+    ("o-unknown-format", ["run", "{d}/slow.yaml", "-o", "{d}/x.txt"]),
+    ("o-no-suffix", ["run", "{d}/slow.yaml", "-o", "{d}/x"]),
+    ("o-missing-folder", ["run", "{d}/slow.yaml", "-o", "{d}/nope/x.npz"]),
+    ("o-is-a-folder", ["run", "{d}/slow.yaml", "-o", "{d}/dir.npz"]),
+    ("o-unwritable-folder", ["run", "{d}/slow.yaml", "-o", "/proc/x.csv"]),
+    ("rrd-wrong-suffix", ["run", "{d}/slow.yaml", "--rrd", "{d}/x.npz"]),
+    ("rrd-empty", ["run", "{d}/slow.yaml", "--rrd", ""]),
+    ("rrd-is-a-folder", ["run", "{d}/slow.yaml", "--rrd", "{d}/dir.rrd"]),
+    ("rrd-missing-folder", ["run", "{d}/slow.yaml", "--rrd", "{d}/nope/x.rrd"]),
+    ("o-and-rrd-same-file", ["run", "{d}/slow.yaml", "-o", "{d}/x.npz", "--rrd", "{d}/x.npz"]),
+    ("show-unknown", ["run", "{d}/slow.yaml", "--show", "lag.yy"]),
+    ("show-empty", ["run", "{d}/slow.yaml", "--show", ""]),
+    ("show-control-chars", ["run", "{d}/slow.yaml", "--show", "\x1b[2J\x1b]0;pwn\x07"]),
+    ("huge-trace-run", ["run", "{d}/huge.yaml"]),
+    ("huge-trace-check", ["check", "{d}/huge.yaml"]),
+    ("huge-trace-by-set", ["check", "{d}/lag.yaml", "--set", "experiment.print_interval=1e-12 s"]),
+    ("diagram-is-a-folder", ["run", "{d}"]),
+    ("diagram-is-dev-zero", ["check", "/dev/zero"]),
+    ("diagram-control-chars-in-name", ["check", "{d}/\x1b[31mred\nerror: fake.yaml"]),
+    ("diagram-undecodable-name", ["check", "{d}/\udcff.yaml"]),
+    ("set-control-chars", ["check", "{d}/lag.yaml", "--set", "tau=\x1b[2J5 ms"]),
+    ("doc-control-chars", ["doc", "\x1b[2JLAG1\x07"]),
+    ("doc-long-name", ["doc", "A" * 100_000]),
+    (
+        "sweep-rrd-overwrites-diagram",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/ok.sweep.yaml", "--rrd", "{d}/lag.yaml"],
+    ),
+    (
+        "sweep-rrd-overwrites-sweep-file",
+        [
+            "sweep",
+            "{d}/lag.yaml",
+            "--sweep-file",
+            "{d}/ok.sweep.yaml",
+            "--rrd",
+            "{d}/ok.sweep.yaml",
+        ],
+    ),
+    (
+        "sweep-rrd-wrong-suffix",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/ok.sweep.yaml", "--rrd", "{d}/x.csv"],
+    ),
+    (
+        "sweep-out-is-a-file",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/ok.sweep.yaml", "--out", "{d}/lag.yaml"],
+    ),
+    (
+        "sweep-out-empty",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/ok.sweep.yaml", "--out", ""],
+    ),
+    (
+        "sweep-jobs-zero",
+        [
+            "sweep",
+            "{d}/lag.yaml",
+            "--sweep-file",
+            "{d}/ok.sweep.yaml",
+            "--jobs",
+            "0",
+            "--out",
+            "{d}/o1",
+        ],
+    ),
+    (
+        "sweep-jobs-negative",
+        [
+            "sweep",
+            "{d}/lag.yaml",
+            "--sweep-file",
+            "{d}/ok.sweep.yaml",
+            "--jobs",
+            "-3",
+            "--out",
+            "{d}/o2",
+        ],
+    ),
+    ("sweep-no-section", ["sweep", "{d}/lag.yaml"]),
+    (
+        "sweep-sets-not-mapping",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/bad_sets.sweep.yaml"],
+    ),
+    ("sweep-misspelt-mode", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/mdoe.sweep.yaml"]),
+    ("sweep-empty-list", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/empty.sweep.yaml"]),
+    ("sweep-empty-sets", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/empty_sets.sweep.yaml"]),
+    ("sweep-nested-value", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/nested.sweep.yaml"]),
+    ("sweep-colliding-labels", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/collide.sweep.yaml"]),
+    ("sweep-too-many-runs", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/many.sweep.yaml"]),
+    ("sweep-section-is-a-list", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/list.sweep.yaml"]),
+    ("sweep-zip-uneven", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/zip_uneven.sweep.yaml"]),
+    ("sweep-file-missing", ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/nope.yaml"]),
+    ("view-missing", ["view", "{d}/nope.rrd"]),
+    ("view-screenshot-onto-recording", ["view", "{d}/lag.yaml", "--screenshot", "{d}/lag.yaml"]),
+    ("view-screenshot-wrong-suffix", ["view", "{d}/lag.yaml", "--screenshot", "{d}/x.jpg"]),
+    ("usage-no-command", []),
+    ("usage-jobs-not-a-number", ["sweep", "{d}/lag.yaml", "--jobs", "abc"]),
+]
+
+
+def _argv(args: list[str], d: Path) -> list[str]:
+    return [a.replace("{d}", str(d)) for a in args]
+
+
+def _digest(root: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(root.iterdir()) if p.is_file()}
+
+
+def classify(code: int | None, err: str, before: dict, after: dict, seconds: float) -> str:
+    """'clean', or what went wrong: 'traceback', 'accepted' (exit 0), 'input-changed', 'slow',
+    'raw-control' (an unescaped control character reached the terminal), 'unclean'."""
+    if "Traceback" in err or "internal error" in err:
+        return "traceback"
+    if any(after.get(k) != v for k, v in before.items()):
+        return "input-changed"
+    if code == 0:
+        return "accepted"
+    if seconds > 5.0:
+        return "slow"
+    if any(ord(c) < 32 and c not in "\n" for c in err):
+        return "raw-control"
+    if code == 2 and "usage:" in err:
+        return "clean"
+    if code != 1 or not err.startswith("error: "):
+        return "unclean"
+    return "clean"
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize(("name", "args"), ATTACKS, ids=[n for n, _ in ATTACKS])
+def test_hostile_command_line_fails_cleanly_and_fast(name, args, tmp_path, capsys):
+    d = attack_workspace(tmp_path)
+    before = _digest(d)
+    t0 = time.perf_counter()
+    try:
+        code = main(_argv(args, d))
+    except SystemExit as exc:
+        code = exc.code
+    seconds = time.perf_counter() - t0
+    err = capsys.readouterr().err
+    assert classify(code, err, before, _digest(d), seconds) == "clean", (code, err[:2000])
+
+
+def _attack_in_process(args: list[str], d: Path, mem: int = 3 << 30) -> tuple[int, str, float]:
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (mem, mem))
+
+    t0 = time.perf_counter()
+    try:
+        r = subprocess.run(
+            [sys.executable, "-c", WRAPPER.format(tests=str(TESTS)), *_argv(args, d)],
+            capture_output=True,
+            timeout=120,
+            preexec_fn=limit,
+            errors="surrogateescape",
+        )
+        return r.returncode, r.stderr, time.perf_counter() - t0
+    except subprocess.TimeoutExpired:
+        return -1, "timeout", time.perf_counter() - t0
+
+
+if __name__ == "__main__":  # python tests/test_cli.py: the attack counts, in real processes
+    import collections
+    import tempfile
+
+    counts: collections.Counter = collections.Counter()
+    for name, args in ATTACKS:
+        with tempfile.TemporaryDirectory() as tmp:
+            d = attack_workspace(Path(tmp))
+            before = _digest(d)
+            code, err, seconds = _attack_in_process(args, d)
+            verdict = classify(code, err, before, _digest(d), seconds)
+        counts[verdict] += 1
+        last = err.strip().splitlines()[-1][:100] if err.strip() else ""
+        print(f"{verdict:<14} {name:<34} exit {code} {seconds:5.1f} s  {last!r}", flush=True)
+    print(dict(counts))
