@@ -19,11 +19,12 @@ pair).  Every expected value below is derived from the model's physics, not from
   fig11 (x_v = x_m - x_p, the same plant, no screw) then leads the detailed model by
   ``x_p,fig11 - x_p,detailed = r e + d + x_v,detailed - x_v,fig11``.
 
-Tolerance 1e-4 relative (tighter than the fig11 hold test's 1e-3): the solver's noise floor at
-the holds is about 2e-11 m on the spool and piston positions (rtol 1e-8 times their 1 mm nominal
-scale; it keeps the 578 Hz hydraulic mode alive at that level), 5e-6 of the ~4.6 um error and
-2e-5 of the thread force; the slowest hold transient (the hydraulic mode with the thread engaged,
-decaying ~10x per 20 ms) is gone long before t1.  Measured: every quantity within 2e-5.
+Tolerances relative, one per quantity (``TOL``), each 3-8x what it measures today over both
+forms and both holds (ramp: both moves): the solver's noise floor at the holds is about 2e-11 m
+on the spool and piston positions (rtol 1e-8 times their 1 mm nominal scale; it keeps the 578 Hz
+hydraulic mode alive at that level), a few 1e-6 of the ~4.6 um error and ~1e-5 of the thread
+force; the slowest hold transient (the hydraulic mode with the thread engaged, decaying ~10x per
+20 ms) is gone long before t1.
 The whole model runs in about 1 s (ramp) and 5 s (staircase), so these tests are not slow.
 
 """
@@ -45,7 +46,19 @@ ROOT = Path(__file__).resolve().parents[1]
 DETAILED = ROOT / "diagrams" / "detailed_screw_feedback.yaml"
 FIG11 = ROOT / "diagrams" / "fig11_signal_feedback.yaml"
 RHO = 850.0  # kg/m^3, the diagrams' fluid density (checked below)
-TOL = 1e-4  # relative (module docstring)
+# relative tolerances (module docstring), the measured worst case beside each
+TOL = {
+    "hold error": 1e-5,  # measured 2.4e-6 (ramp)
+    "hold xv": 1e-5,  # measured 2.0e-6
+    "hold d": 1e-6,  # measured 1.8e-7
+    "hold F": 5e-5,  # measured 1.3e-5
+    "hold e": 1e-5,  # measured 1.4e-6
+    "hold p1": 0.01,  # of the shift Fn/A1 ~ 15 Pa; measured 2.8e-3 (staircase)
+    "ramp gap": 1e-5,  # measured 3.2e-6 (retraction)
+    "ramp F": 1e-5,  # measured 1.1e-6
+    "ramp e": 1e-8,  # measured 2.0e-9
+    "ramp xv": 5e-6,  # measured 6.2e-7
+}
 
 
 def _fluid_density_is_rho(path: Path) -> bool:
@@ -150,21 +163,22 @@ def test_piston_follows_and_holds_at_the_leakage_balance_plus_the_screw_offsets(
     err = tr["command.y"] - tr["piston.x"]
     i1 = np.searchsorted(tr.t, p["t1"]) - 1  # last sample of the extension hold
     for i in (i1, -1):
-        assert abs(err[i] - exp["error"]) <= TOL * exp["error"], (form, err[i], exp)
-        assert abs(tr["spool.x"][i] - exp["xv"]) <= TOL * exp["xv"]
-        assert abs(tr["screw.d"][i] - exp["d"]) <= TOL * abs(exp["d"])
-        assert abs(tr["screw.F"][i] - exp["F"]) <= TOL * abs(exp["F"])
-        assert abs(tr["stator.e"][i] - exp["e"]) <= TOL * abs(exp["e"])
+        assert abs(err[i] - exp["error"]) <= TOL["hold error"] * exp["error"], (form, err[i], exp)
+        assert abs(tr["spool.x"][i] - exp["xv"]) <= TOL["hold xv"] * exp["xv"]
+        assert abs(tr["screw.d"][i] - exp["d"]) <= TOL["hold d"] * abs(exp["d"])
+        assert abs(tr["screw.F"][i] - exp["F"]) <= TOL["hold F"] * abs(exp["F"])
+        assert abs(tr["stator.e"][i] - exp["e"]) <= TOL["hold e"] * abs(exp["e"])
         # the thread's reaction on the piston: the mean cap pressure over the last 20 ms of the
         # hold is p_bal + Fn/A1 (Fn/A1 ~ 15 Pa; the 578 Hz noise-floor ripple averages out)
         window = (tr.t > tr.t[i] - 0.02) & (tr.t <= tr.t[i])
         p_mean = float(np.mean(tr["cap.p"][window]))
-        assert abs(p_mean - exp["p1"]) < 0.05 * abs(exp["p1"] - p["p_bal"]), (p_mean, exp["p1"])
+        shift = abs(exp["p1"] - p["p_bal"])
+        assert abs(p_mean - exp["p1"]) < TOL["hold p1"] * shift, (p_mean, exp["p1"])
     # it really moved 3 mm out and back, within the spool's stroke and without losing a step
     # (the rotor never fell behind the unstable equilibrium of the sine law, half an electrical
     # period pi/Nr; a lost step would end 2 pi/Nr off, which the lag checks above exclude too)
     x = tr["piston.x"]
-    assert abs(x[i1] - 3e-3) < 10e-6 and abs(x[-1]) < 10e-6
+    assert abs(x[i1] - 3e-3) < 10e-6 and abs(x[-1]) < 10e-6  # measured 4.6e-6 m (staircase)
     assert np.max(np.abs(tr["spool.Fstop"])) == 0.0
     assert np.max(np.abs(tr["stator.e"])) < math.pi / p["Nr"]
 
@@ -178,10 +192,10 @@ def test_steady_ramps_lag_fig11_by_the_rotor_lag_the_backlash_and_the_thread_com
     for start, sign in ((p["t0"], +1), (p["t1"], -1)):
         exp = ramp_prediction(p, sign)
         i = np.searchsorted(tr.t, start + 0.75 * ramp)  # 0.45 s into the move: steady
-        assert abs(gap[i] - exp["gap"]) <= TOL * abs(exp["gap"]), (sign, gap[i], exp)
-        assert abs(tr["screw.F"][i] - exp["F"]) <= TOL * abs(exp["F"])
-        assert abs(tr["stator.e"][i] - exp["e"]) <= TOL * abs(exp["e"])
-        assert abs(tr["spool.x"][i] - exp["xv"]) <= TOL * abs(exp["xv"])
+        assert abs(gap[i] - exp["gap"]) <= TOL["ramp gap"] * abs(exp["gap"]), (sign, gap[i], exp)
+        assert abs(tr["screw.F"][i] - exp["F"]) <= TOL["ramp F"] * abs(exp["F"])
+        assert abs(tr["stator.e"][i] - exp["e"]) <= TOL["ramp e"] * abs(exp["e"])
+        assert abs(tr["spool.x"][i] - exp["xv"]) <= TOL["ramp xv"] * abs(exp["xv"])
     during = ((tr.t >= p["t0"]) & (tr.t <= p["t0"] + ramp)) | (
         (tr.t >= p["t1"]) & (tr.t <= p["t1"] + ramp)
     )
