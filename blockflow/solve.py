@@ -14,7 +14,7 @@ import time as _time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import odeint, solve_ivp
+from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, odeint, solve_ivp
 
 from .diagram import Experiment
 from .errors import SimulationError
@@ -23,6 +23,16 @@ from .trace import Trace
 
 IVP_METHODS = {"bdf": "BDF", "radau": "Radau", "rk45": "RK45", "dop853": "DOP853", "lsoda": "LSODA"}
 MAX_EVENTS_AT_ONE_INSTANT = 100
+#: an adaptive solver that takes more steps than this between two consecutive samples (or
+#: events) is stuck: a stiff model under an explicit method, a step size that no longer moves
+#: t (t_end = 1e300 s); the run stops with an error naming the time and the fastest state
+#: (odeint's LSODA: ``mxstep``, ``ODEINT_MXSTEP``; it runs compiled, so its limit is higher)
+MAX_STEPS_BETWEEN_SAMPLES = 100_000
+ODEINT_MXSTEP = 1_000_000
+#: a print grid of more samples than this is refused before the run (memory)
+MAX_SAMPLES = 100_000_000  # as diagram.py's check of the file
+#: a fixed-step run of more steps than this is refused before the run
+MAX_FIXED_STEPS = 10_000_000
 
 
 @dataclass
@@ -39,7 +49,15 @@ class Stats:
 def sample_times(exp: Experiment, events: list[float]) -> np.ndarray:
     """The print grid, with event instants added and grid points within round-off of an
     event snapped onto it (so a sample at an event is the value just after it)."""
-    n = int(math.floor((exp.t_end - exp.t_start) / exp.print_interval * (1 + 1e-12)))
+    span = (exp.t_end - exp.t_start) / exp.print_interval
+    if not span <= MAX_SAMPLES:
+        raise SimulationError(
+            f"experiment: t_end - t_start = {exp.t_end - exp.t_start:.6g} s at print_interval "
+            f"{exp.print_interval:.6g} s is {span:.3g} samples, more than {MAX_SAMPLES:.0e}; "
+            "hint: make print_interval longer or t_end shorter",
+            time=exp.t_start,
+        )
+    n = int(math.floor(span * (1 + 1e-12)))
     grid = exp.t_start + exp.print_interval * np.arange(n + 1)
     if grid[-1] < exp.t_end - 1e-9 * exp.print_interval:
         grid = np.append(grid, exp.t_end)
@@ -104,9 +122,35 @@ class Recorder:
 
 
 def simulate(model: Model, exp: Experiment | None = None) -> Trace:
-    """Integrate ``model`` over the experiment; returns a Trace (raises SimulationError)."""
+    """Integrate ``model`` over the experiment; returns a Trace (raises SimulationError, whose
+    message starts with the diagram file)."""
     exp = exp or model.diagram.experiment
+    try:
+        return _simulate(model, exp)
+    except SimulationError as exc:
+        raise _in_file(exc, model.diagram.file) from exc
+
+
+def _in_file(exc: SimulationError, file: str) -> SimulationError:
+    """``exc`` with the diagram file in front of its message (once)."""
+    text = str(exc)
+    if text.startswith(f"{file}: "):
+        return exc
+    return SimulationError(f"{file}: {text}", block=exc.block, variable=exc.variable, time=exc.time)
+
+
+def _simulate(model: Model, exp: Experiment) -> Trace:
     model.modes[:] = model.modes0
+    if exp.solver in ("euler", "rk4"):
+        h = exp.step if exp.step is not None else exp.print_interval / 10
+        n_steps = (exp.t_end - exp.t_start) / h
+        if not n_steps <= MAX_FIXED_STEPS:
+            raise SimulationError(
+                f"experiment: {exp.solver} with step {h:.6g} s over {exp.t_end - exp.t_start:.6g}"
+                f" s is {n_steps:.3g} steps, more than {MAX_FIXED_STEPS:.0e}; hint: a longer "
+                "experiment.step, a shorter t_end, or an adaptive solver",
+                time=exp.t_start,
+            )
     stats = Stats()
     wall0 = _time.perf_counter()
     t_events = _merge_instants(model.time_events, exp)
@@ -224,22 +268,45 @@ def _odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
     inner = seg[(seg > ta) & (seg < tb)]
     ts = np.concatenate(([ta], inner, [tb]))
     hmax = 0.0 if math.isinf(exp.max_step) else exp.max_step
-    ys, info = odeint(
-        model.rhs,
-        y,
-        ts,
-        rtol=exp.rtol,
-        atol=atol,
-        tcrit=[tb],
-        hmax=hmax,
-        mxstep=1_000_000,
-        full_output=True,
-        tfirst=True,
-    )
-    if info["message"] != "Integration successful.":
-        raise SimulationError(
-            f"LSODA failed between t = {ta:.9g} s and {tb:.9g} s: {info['message']}", time=ta
+    try:
+        ys, info = odeint(
+            model.rhs,
+            y,
+            ts,
+            rtol=exp.rtol,
+            atol=atol,
+            tcrit=[tb],
+            hmax=hmax,
+            mxstep=ODEINT_MXSTEP,
+            full_output=True,
+            tfirst=True,
         )
+    except SimulationError:
+        raise
+    except Exception as exc:  # a block raised inside the integration
+        raise _solver_failure(
+            model,
+            exp,
+            ta,
+            y,
+            atol,
+            f"LSODA failed after t = {ta:.9g} s: {type(exc).__name__}: {exc}",
+        ) from exc
+    if info["message"] != "Integration successful.":
+        # the last output reached: odeint's rows after the failure are not results
+        reached = np.nonzero(np.asarray(info["tcur"]) >= ts[1:] * (1 - 1e-15))[0]
+        j = int(reached[-1]) + 1 if reached.size else 0
+        t_fail = float(np.max(info["tcur"])) if np.size(info["tcur"]) else ta
+        raise _solver_failure(
+            model,
+            exp,
+            t_fail,
+            ys[j],
+            atol,
+            f"LSODA failed between t = {ta:.9g} s and {tb:.9g} s: {info['message'].strip()}",
+            t_known=float(ts[j]),
+        )
+    _check_finite(model, ts, ys)
     stats.steps += int(info["nst"][-1])
     stats.rhs_evaluations += int(info["nfe"][-1])
     stats.jacobians += int(info["nje"][-1])
@@ -273,26 +340,7 @@ def _ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
     fired_here = 0
     while True:
         t_eval = seg[(seg >= t) & (seg <= tb)]
-        sol = solve_ivp(
-            model.rhs,
-            (t, tb),
-            y,
-            method=IVP_METHODS[exp.solver],
-            rtol=exp.rtol,
-            atol=atol,
-            max_step=exp.max_step,
-            t_eval=t_eval,
-            events=events or None,
-        )
-        _as_arrays(sol, y.size)
-        if sol.t.size and sol.t[0] == t:
-            sol.y[:, 0] = y  # BDF's dense output at t0 can be an ulp off the initial state
-        if sol.status == -1:
-            raise SimulationError(
-                f"{exp.solver} failed at t = {sol.t[-1] if sol.t.size else t:.9g} s: {sol.message}",
-                time=t,
-            )
-        stats.steps += max(len(getattr(sol, "t", [])), 0)
+        sol = _solve_ivp(model, exp, t, tb, y, atol, stats, t_eval, events)
         stats.rhs_evaluations += sol.nfev
         stats.jacobians += int(sol.njev)
         if sol.status == 1:
@@ -323,7 +371,7 @@ def _ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
             if last_is_tb and not (seg.size and seg[-1] == tb):
                 mask[-1] = False
             rec.add(sol.t[mask], sol.y.T[mask])
-        return _final_state(sol, tb, model, exp, y, atol)
+        return _final_state(sol, tb, model, exp, y, atol, stats)
 
 
 def _as_arrays(sol, n_states: int) -> None:
@@ -333,20 +381,197 @@ def _as_arrays(sol, n_states: int) -> None:
     sol.y = np.asarray(sol.y, dtype=float).reshape(n_states, sol.t.size)
 
 
-def _final_state(sol, tb, model, exp, y, atol):
+def _final_state(sol, tb, model, exp, y, atol, stats):
     if sol.t.size and sol.t[-1] == tb:
         return sol.y[:, -1].copy()
     # t_eval did not include tb: integrate once more without sampling to get the end state
-    end = solve_ivp(
-        model.rhs,
-        (sol.t[-1] if sol.t.size else tb, tb),
-        sol.y[:, -1] if sol.t.size else y,
-        method=IVP_METHODS[exp.solver],
-        rtol=exp.rtol,
-        atol=atol,
-        max_step=exp.max_step,
-    )
-    return end.y[:, -1].copy()
+    t0 = sol.t[-1] if sol.t.size else tb
+    y0 = sol.y[:, -1] if sol.t.size else y
+    if t0 == tb:
+        return np.array(y0, dtype=float)
+    end = _solve_ivp(model, exp, t0, tb, y0, atol, stats, np.zeros(0), [])
+    stats.rhs_evaluations += end.nfev
+    stats.jacobians += int(end.njev)
+    return np.asarray(end.y, dtype=float)[:, -1].copy()
+
+
+def _check_finite(model: Model, ts: np.ndarray, ys: np.ndarray) -> None:
+    """A state that overflowed (a finite derivative times a step) is an error at the first
+    sample where it is not finite, naming the block."""
+    if ys.size and not np.isfinite(ys).all():
+        k = int(np.argmax(~np.isfinite(ys).all(axis=1)))
+        raise model.diagnose(float(ts[k]), ys[k])
+
+
+class _Budget:
+    """Steps of one solve_ivp call: counted (the ``steps`` statistic) and bounded between
+    consecutive marks (samples, the segment end) by ``MAX_STEPS_BETWEEN_SAMPLES``."""
+
+    def __init__(self, marks: np.ndarray):
+        self.marks = marks
+        self.next = 0
+        self.steps = 0
+        self.since_mark = 0
+
+
+class _Stuck(Exception):
+    def __init__(self, t: float, y: np.ndarray, h: float):
+        self.t, self.y, self.h = t, y, h
+
+
+class _Crashed(Exception):
+    def __init__(self, t: float, y: np.ndarray, exc: BaseException):
+        self.t, self.y, self.exc = t, y, exc
+
+
+_BASES = {"bdf": BDF, "radau": Radau, "rk45": RK45, "dop853": DOP853, "lsoda": LSODA}
+
+
+def _counted_method(base: type, budget: _Budget) -> type:
+    """``base`` with every step counted and bounded, and any exception from inside a step
+    (scipy's LU on a non-finite Jacobian, a block raising) carried out with the solver's t, y."""
+
+    class Counted(base):  # type: ignore[misc, valid-type]
+        def _step_impl(self):
+            budget.steps += 1
+            budget.since_mark += 1
+            if budget.since_mark > MAX_STEPS_BETWEEN_SAMPLES:
+                raise _Stuck(float(self.t), np.array(self.y, dtype=float), _step_size(self))
+            t_before, y_before = float(self.t), np.array(self.y, dtype=float)
+            try:
+                result = super()._step_impl()
+            except (SimulationError, _Stuck):
+                raise
+            except Exception as exc:
+                raise _Crashed(t_before, y_before, exc) from exc
+            marks = budget.marks
+            while budget.next < marks.size and self.direction * (self.t - marks[budget.next]) >= 0:
+                budget.next += 1
+                budget.since_mark = 0
+            return result
+
+    Counted.__name__ = Counted.__qualname__ = f"Counted{base.__name__}"
+    return Counted
+
+
+def _step_size(solver) -> float:
+    h = getattr(solver, "h_abs", None)
+    if h is None:
+        h = abs(getattr(solver, "step_size", None) or 0.0)
+    return float(h)
+
+
+def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
+    """One ``solve_ivp`` call with counted, bounded steps; any failure is a located
+    SimulationError."""
+    budget = _Budget(np.append(np.asarray(t_eval, dtype=float), tb))
+    method = _counted_method(_BASES[exp.solver], budget)
+    try:
+        sol = solve_ivp(
+            model.rhs,
+            (ta, tb),
+            y,
+            method=method,
+            rtol=exp.rtol,
+            atol=atol,
+            max_step=exp.max_step,
+            t_eval=t_eval if len(t_eval) else None,
+            events=events or None,
+        )
+    except _Stuck as stuck:
+        stats.steps += budget.steps
+        nxt = budget.marks[min(budget.next, budget.marks.size - 1)]
+        raise _solver_failure(
+            model,
+            exp,
+            stuck.t,
+            stuck.y,
+            atol,
+            f"{exp.solver} took more than {MAX_STEPS_BETWEEN_SAMPLES} steps without reaching the "
+            f"next sample at t = {nxt:.9g} s (step size {stuck.h:.3g} s)",
+            hint=(
+                "an explicit method on a stiff model: use lsoda, bdf or radau"
+                if exp.solver in ("rk45", "dop853")
+                else f"the step stays small against the span to t_end = {exp.t_end:.6g} s: a "
+                "shorter t_end, or a shorter print_interval (the limit is per sample)"
+            ),
+        ) from None
+    except _Crashed as crash:
+        stats.steps += budget.steps
+        raise _solver_failure(
+            model,
+            exp,
+            crash.t,
+            crash.y,
+            atol,
+            f"{exp.solver} failed in a step from t = {crash.t:.9g} s: "
+            f"{type(crash.exc).__name__}: {crash.exc}",
+        ) from crash.exc
+    except SimulationError:
+        raise
+    except Exception as exc:  # the solver's set-up (first step size) or a block at ta
+        raise _solver_failure(
+            model,
+            exp,
+            ta,
+            y,
+            atol,
+            f"{exp.solver} failed at t = {ta:.9g} s: {type(exc).__name__}: {exc}",
+        ) from exc
+    stats.steps += budget.steps
+    _as_arrays(sol, np.size(y))
+    if sol.t.size and sol.t[0] == ta:
+        sol.y[:, 0] = y  # BDF's dense output at t0 can be an ulp off the initial state
+    _check_finite(model, sol.t, sol.y.T)
+    if sol.status == -1:
+        t_fail = float(np.asarray(sol.t)[-1]) if np.size(sol.t) else ta
+        y_fail = np.asarray(sol.y, dtype=float)[:, -1] if np.size(sol.t) else y
+        raise _solver_failure(
+            model,
+            exp,
+            t_fail,
+            y_fail,
+            atol,
+            f"{exp.solver} failed between t = {ta:.9g} s and {tb:.9g} s: {sol.message}",
+            t_known=t_fail,
+        )
+    return sol
+
+
+def _solver_failure(model, exp, t, y, atol, what, t_known=None, hint=None) -> SimulationError:
+    """A solver failure located: a non-finite value there is diagnosed (block, variable);
+    otherwise the state that changes fastest relative to its tolerance is named."""
+    y = np.asarray(y, dtype=float)
+    t_at = t if t_known is None else t_known
+    if not np.all(np.isfinite(y)):
+        diag = model.diagnose(t_at, y)
+        return SimulationError(f"{what}; {diag}", block=diag.block, variable=diag.variable, time=t)
+    try:
+        dy = np.abs(np.asarray(model.rhs(t_at, y), dtype=float))
+    except SimulationError as diag:
+        return SimulationError(f"{what}; {diag}", block=diag.block, variable=diag.variable, time=t)
+    except Exception as exc:
+        diag = model.diagnose(t_at, y)
+        return SimulationError(
+            f"{what}; at t = {t_at:.9g} s: {type(exc).__name__}: {exc}; {diag}",
+            block=diag.block,
+            time=t,
+        )
+    text = f"t = {t:.9g} s: {what}"
+    block = variable = None
+    if dy.size:
+        k = int(np.argmax(dy / (atol + exp.rtol * np.abs(y))))
+        slot = next(s for s in model.states if s.start <= k < s.start + s.size)
+        name = model.state_names()[k]
+        code = model.diagram.instances[slot.block].cls.code
+        text += (
+            f"; fastest state relative to its tolerance: {name} ({code}) = {y[k]:.6g} "
+            f"{slot.unit}, |d/dt| = {dy[k]:.3g}"
+        )
+        block, variable = slot.block, slot.name
+    if hint:
+        text += f"\n    hint: {hint}"
+    return SimulationError(text, block=block, variable=variable, time=t)
 
 
 def _fixed_step(model, exp, ta, tb, y, seg, rec, stats):
@@ -398,6 +623,8 @@ def _fixed_step(model, exp, ta, tb, y, seg, rec, stats):
             stats.rhs_evaluations += 3
         stats.rhs_evaluations += 1
         stats.steps += 1
+        if not np.isfinite(y).all():  # a finite derivative can still overflow the state
+            raise model.diagnose(t_new, y)
         if zc is not None:
             g_new = np.asarray(zc(t_new, y))
             for i, (bid, local, direction) in enumerate(model.event_owners):

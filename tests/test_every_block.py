@@ -17,7 +17,9 @@ import pytest
 import yaml
 from every_block import SCENARIOS, T_END, library_codes, located_problems, run_case
 
-from blockflow.diagram import SOLVERS
+from blockflow import SimulationError, compile_diagram, load_diagram, simulate, solve
+from blockflow.diagram import SOLVERS, Experiment
+from blockflow.errors import BlockflowError
 from blockflow.registry import registry
 
 CODES = library_codes()
@@ -84,3 +86,135 @@ def test_the_free_tier_runs_every_block_under_the_stiff_solvers(tmp_path):
             if o.status != "ran":
                 refused.append(f"{code}/{solver}: {o.message}")
     assert not refused, "\n".join(refused)
+
+
+# ---- the engine's failures are located (issue 8) -----------------------------------------------
+
+LAG = """\
+blockflow: 1
+blocks:
+  src: {type: CONS00, params: {k: K}}
+  lag: {type: LAG1, params: {tau: TAU}}
+connections: [src.out -> lag.in]
+experiment: {t_end: T_END, print_interval: DT, solver: SOLVER}
+"""
+
+INTEGRATOR = """\
+blockflow: 1
+blocks:
+  src: {type: CONS00, params: {k: 1e308}}
+  int: {type: INT0}
+  g: {type: GA00}
+connections: [src.out -> int.in, int.out -> g.in]
+experiment: {t_end: 3 s, print_interval: 1 s, solver: SOLVER}
+outputs: [g.out]
+"""
+
+
+def _write(tmp_path, text: str, name: str = "issue8_case.yaml"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _run_file(tmp_path, text: str):
+    return simulate(compile_diagram(load_diagram(_write(tmp_path, text))))
+
+
+def _lag(solver, k="1", tau="5 ms", t_end="10 ms", dt="1 ms"):
+    return (
+        LAG.replace("K", k)
+        .replace("TAU", tau)
+        .replace("T_END", t_end)
+        .replace("DT", dt)
+        .replace("SOLVER", solver)
+    )
+
+
+def _assert_located(err: SimulationError, block: str):
+    msg = str(err)
+    assert msg.split(": ", 1)[0].endswith("issue8_case.yaml"), msg
+    assert err.block == block and f"{block}" in msg, msg
+    assert "t = " in msg and err.time is not None and np.isfinite(err.time), msg
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_an_overflowing_model_is_a_located_error_under_every_solver(solver, tmp_path):
+    """d/dt = 1e308: scipy's LU on the non-finite Jacobian (BDF, Radau: 'array must not contain
+    infs or NaNs'), ODEPACK's 'Illegal input', DOP853's step-size underflow, RK45's and the fixed
+    steps' overflowed state: each a SimulationError naming the file, the block and the time."""
+    with pytest.raises(SimulationError) as info:
+        _run_file(tmp_path, INTEGRATOR.replace("SOLVER", solver))
+    _assert_located(info.value, "int")
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_lsoda_illegal_input_is_located(tmp_path):
+    with pytest.raises(SimulationError) as info:
+        _run_file(tmp_path, _lag("lsoda", tau="1e-300 s"))
+    assert "LSODA failed" in str(info.value) and "Illegal input" in str(info.value)
+    _assert_located(info.value, "lag")
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_a_huge_t_end_runs_or_is_a_located_error(solver, tmp_path, monkeypatch):
+    """t_end = 1e300 s: the stiff solvers reach it; BDF's step stalls against the round-off of
+    t and the explicit ones are held by stability: refused after the step budget (lowered here
+    to keep the test fast), naming the fastest state."""
+    monkeypatch.setattr(solve, "MAX_STEPS_BETWEEN_SAMPLES", 2000)
+    try:
+        tr = _run_file(tmp_path, _lag(solver, t_end="1e300 s", dt="1e299 s"))
+    except SimulationError as err:
+        _assert_located(err, "lag")
+        return
+    assert tr.t[-1] == 1e300 and np.all(np.isfinite(tr["lag.y"]))
+    assert abs(tr["lag.y"][-1] - 1.0) < 1e-3
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_a_print_grid_too_large_for_memory_is_refused(solver, tmp_path):
+    """Refused when the diagram is read (DiagramError); ``simulate`` refuses it too when an
+    Experiment is given directly (SimulationError), before any memory is taken."""
+    with pytest.raises(BlockflowError) as info:
+        _run_file(tmp_path, _lag(solver, t_end="1e300 s", dt="1 ms"))
+    msg = str(info.value)
+    assert "issue8_case.yaml" in msg and "print_interval" in msg
+    tr_exp = Experiment(t_end=1e300, print_interval=1e-3, solver=solver)
+    model = compile_diagram(load_diagram(_write(tmp_path, _lag(solver))))
+    with pytest.raises(SimulationError) as info:
+        simulate(model, tr_exp)
+    msg = str(info.value)
+    what = "experiment.step" if solver in ("euler", "rk4") else "print_interval"  # checked first
+    assert msg.split(": ", 1)[0].endswith("issue8_case.yaml") and what in msg
+
+
+@pytest.mark.parametrize("solver", ["euler", "rk4"])
+def test_a_fixed_step_run_of_too_many_steps_is_refused(solver, tmp_path):
+    text = _lag(solver, t_end="1e6 s", dt="1e5 s")
+    text = text.replace(f"solver: {solver}}}", f"solver: {solver}, step: 1 us}}")
+    with pytest.raises(SimulationError) as info:
+        _run_file(tmp_path, text)
+    assert "experiment.step" in str(info.value) and "1e+12 steps" in str(info.value)
+
+
+@pytest.mark.parametrize("solver", ["bdf", "radau", "rk45", "dop853"])
+def test_steps_count_the_solvers_own_steps(solver, tmp_path):
+    """On the solve_ivp path ``steps`` is the number of accepted steps, as scipy's own
+    ``solve_ivp`` without ``t_eval`` reports them (one output per step), not the samples."""
+    from scipy.integrate import solve_ivp
+
+    tr = _run_file(tmp_path, _lag(solver, t_end="50 ms", dt="1 ms"))
+    method = {"bdf": "BDF", "radau": "Radau", "rk45": "RK45", "dop853": "DOP853"}[solver]
+    ref = solve_ivp(
+        lambda t, y: [(1.0 - y[0]) / 5e-3],
+        (0.0, 0.05),
+        [0.0],
+        method=method,
+        rtol=1e-6,
+        atol=1e-6 * 1.0,  # LAG1's state: unit '' -> nominal 1
+    )
+    assert tr.stats["steps"] == len(ref.t) - 1
+    assert tr.stats["steps"] != len(tr.t)  # not the 51 samples
