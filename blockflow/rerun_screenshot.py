@@ -44,7 +44,12 @@ def screenshot(rrd: str | Path, png: str | Path, wait: float = 12.0) -> Path:
         tmp.unlink()  # the viewer writes it; an empty file must not pass for a picture
         client.open(str(rrd.resolve()))
         time.sleep(wait)
-        client.save_screenshot(str(tmp.resolve()))
+        try:
+            client.save_screenshot(str(tmp.resolve()))
+        except Exception as exc:  # the viewer's own errors (rendering, timeouts) as plain ones
+            raise BlockflowError(
+                f"the headless viewer could not take the screenshot: {exc}"
+            ) from None
         client.quit()
         client = None
         if not tmp.is_file() or tmp.stat().st_size == 0:
