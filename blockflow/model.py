@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .diagram import Diagram
-from .errors import DiagramError, SimulationError
+from .errors import DiagramError, Problem, SimulationError
 from .graph import Call, algebraic_loops, dependency_graph, needed_variables, schedule
 from .inline import expand, template
 
@@ -211,12 +211,7 @@ def compile_diagram(d: Diagram, inline: bool = True) -> Model:
     t_events = []
     for inst in d.instances.values():
         if hasattr(inst.cls, "time_events"):
-            pv = [inst.params[p.name] for p in inst.cls.params]
-            for k, te in enumerate(inst.cls.time_events(d.experiment.t_end, *pv)):
-                # events before the start are kept: the run applies them at t_start, so a
-                # source's mode is right when the run starts in the middle of its program
-                if te <= d.experiment.t_end:
-                    t_events.append((float(te), inst.id, k))
+            t_events += _time_events(inst, d.experiment.t_end)
     t_events.sort(key=lambda e: e[0])
     model = Model(
         d,
@@ -242,6 +237,42 @@ def compile_diagram(d: Diagram, inline: bool = True) -> Model:
 
     namespace["_nonfinite"] = nonfinite
     return model
+
+
+#: a block announcing more time events than this is refused (each one restarts the integrator:
+#: a staircase of 1e9 pulses, a cycle of 1e-300 s would never end or exhaust memory)
+MAX_TIME_EVENTS = 1_000_000
+
+
+def _time_events(inst: Any, t_end: float) -> list[tuple[float, str, int]]:
+    """The block's time events up to ``t_end`` as ``(time, block, local index)``.  The block's
+    sequence (or iterator) is read one item at a time and refused past ``MAX_TIME_EVENTS``
+    items, so a program that is too long fails here, located at the block, before a list of
+    it is built."""
+    pv = [inst.params[p.name] for p in inst.cls.params]
+    out = []
+    for k, te in enumerate(inst.cls.time_events(t_end, *pv)):
+        if k >= MAX_TIME_EVENTS:
+            raise DiagramError(
+                [
+                    Problem(
+                        "blocks.too-many-events",
+                        f"block {inst.id!r} ({inst.cls.code})",
+                        f"announces more than {MAX_TIME_EVENTS} time events (up to t_end = "
+                        f"{t_end:.6g} s)",
+                        location=inst.loc,
+                        expected=f"at most {MAX_TIME_EVENTS}",
+                        got=f"more than {MAX_TIME_EVENTS}",
+                        hint="a shorter t_end or a longer period/program step in its "
+                        "parameters (each time event restarts the integrator)",
+                    )
+                ]
+            )
+        # events before the start are kept: the run applies them at t_start, so a source's
+        # mode is right when the run starts in the middle of its program
+        if te <= t_end:
+            out.append((float(te), inst.id, k))
+    return out
 
 
 def _active_events(inst: Any) -> list[int]:

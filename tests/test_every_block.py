@@ -218,3 +218,52 @@ def test_steps_count_the_solvers_own_steps(solver, tmp_path):
     )
     assert tr.stats["steps"] == len(ref.t) - 1
     assert tr.stats["steps"] != len(tr.t)  # not the 51 samples
+
+
+# ---- time events only up to a bound (issue 8) --------------------------------------------------
+
+PROGRAMS = {
+    "STEPPER": "{type: STEPPER, params: {frequency: 1e9 Hz, moves: [[0, 1000000000]]}}",
+    "UD00": "{type: UD00, params: {stages: [[0, 1, 1e-300 s]], cyclic: 1}}",
+    "TABLE0": "{type: TABLE0, params: {table: t.csv, interp: hold, period: 1e-12 s}}",
+}
+
+
+@pytest.mark.timeout(30)
+@pytest.mark.parametrize("code", list(PROGRAMS))
+def test_a_time_event_program_too_long_is_refused_at_the_block(code, tmp_path):
+    """1e9 stepper pulses, a 1e-300 s UD00 cycle, a 1e-12 s TABLE0 hold period: refused with
+    the block and the count, in well under a second, no list of the events built."""
+    (tmp_path / "t.csv").write_text("x,y\n0,0\n1,1\n", encoding="utf-8")
+    text = "blockflow: 1\nblocks:\n  src: " + PROGRAMS[code]
+    text += "\nexperiment: {t_end: 10 ms, print_interval: 1 ms}\n"
+    with pytest.raises(BlockflowError) as info:
+        _run_file(tmp_path, text)
+    msg = str(info.value)
+    assert "issue8_case.yaml:3:" in msg and f"'src' ({code})" in msg, msg
+    assert "1000000 time events" in msg or "1e6" in msg, msg
+
+
+def test_the_engine_reads_a_lazy_time_event_program_only_up_to_its_bound():
+    """A block whose ``time_events`` is an endless iterator: the compiler stops reading at
+    ``MAX_TIME_EVENTS`` and names the block and its line (no hang, no memory)."""
+    import itertools
+    from types import SimpleNamespace
+
+    from blockflow.errors import DiagramError, Location
+    from blockflow.model import MAX_TIME_EVENTS, _time_events
+
+    class Endless:
+        code = "ENDLESS"
+        params = ()
+
+        @staticmethod
+        def time_events(t_end):
+            return (1e-300 * k for k in itertools.count())
+
+    inst = SimpleNamespace(id="src", cls=Endless, params={}, loc=Location("d.yaml", 3, 8))
+    with pytest.raises(DiagramError) as info:
+        _time_events(inst, 0.01)
+    assert info.value.codes == ["blocks.too-many-events"]
+    assert str(info.value).count("d.yaml:3:8: block 'src' (ENDLESS)") == 1
+    assert f"more than {MAX_TIME_EVENTS} time events" in str(info.value)

@@ -5,8 +5,10 @@ from bisect import bisect_right
 import numpy as np
 
 from blockflow.block import Block, Mode, Out, Param, Port
+from blockflow.errors import BlockflowError
 
 INTERPOLATIONS = ("hold", "linear")
+MAX_EVENTS = 1_000_000  # the hold with a period has one time event per period
 
 
 class TableReplay(Block):
@@ -80,8 +82,14 @@ class TableReplay(Block):
     def time_events(t_end, table, interp, period):
         x, y = table
         if interp == 0.0 and period > 0.0:
-            n = int((t_end - x[0]) / period) + 1
-            return [float(x[0] + k * period) for k in range(n + 1)]
+            n = (t_end - x[0]) / period + 1
+            if not n <= MAX_EVENTS:  # one event per period: refuse before building the list
+                raise BlockflowError(
+                    f"TABLE0: 'period' {period:g} s holds {n:.3g} samples before t_end, more "
+                    f"than {MAX_EVENTS} time events; use a longer period, or the rows as they "
+                    "are (period 0)"
+                )
+            return [float(x[0] + k * period) for k in range(int(n) + 1)]
         if interp == 0.0:
             jumps = np.nonzero(np.diff(y) != 0.0)[0] + 1
         else:
