@@ -8,8 +8,25 @@ time).  Every message reads ``file:line:col: subject: problem; expected X, got Y
 from __future__ import annotations
 
 import difflib
+import unicodedata
 from collections.abc import Iterable
 from dataclasses import dataclass
+
+
+def printable(text: str) -> str:
+    """``text`` with control and format characters (escape sequences, bidi overrides) written as
+    escapes, so that a hostile diagram cannot rewrite the terminal that shows its errors."""
+    if text.isprintable():
+        return text
+    out = []
+    for ch in text:
+        if ch.isprintable() or ch == " ":
+            out.append(ch)
+        elif unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            out.append(ch.encode("unicode_escape").decode("ascii"))
+        else:
+            out.append(ch)
+    return "".join(out)
 
 
 class BlockflowError(Exception):
@@ -18,6 +35,15 @@ class BlockflowError(Exception):
 
 class BlockDefinitionError(BlockflowError):
     """A block class does not satisfy the block contract (raised when the class is defined)."""
+
+
+MAX_MESSAGE_CHARS = 2000
+
+
+def _cap(text: str) -> str:
+    if len(text) <= MAX_MESSAGE_CHARS:
+        return text
+    return text[: MAX_MESSAGE_CHARS - 30] + f"... ({len(text)} characters)"
 
 
 @dataclass(frozen=True)
@@ -53,8 +79,9 @@ class Problem:
             text += f"; expected {self.expected}, got {self.got}"
         elif self.expected is not None or self.got is not None:
             text += f"; expected {self.expected}" if self.got is None else f"; got {self.got}"
+        text = printable(_cap(text))
         if self.hint:
-            text += f"\n    hint: {self.hint}"
+            text += f"\n    hint: {printable(_cap(self.hint))}"
         return text
 
 
@@ -94,6 +121,8 @@ class ProblemList:
 
     def __init__(self) -> None:
         self.items: list[Problem] = []
+        #: globals whose own value is a reported problem: what uses them is not reported again
+        self.failed_globals: set[str] = set()
 
     def add(self, code: str, subject: str, message: str, **kw: object) -> None:
         self.items.append(Problem(code, subject, message, **kw))  # type: ignore[arg-type]
