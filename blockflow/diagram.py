@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,9 +13,9 @@ from typing import Any
 import pint
 
 from .block import Block
-from .errors import Location, ProblemList, suggest
+from .errors import BlockflowError, Location, ProblemList, suggest
 from .loader import Node, load_file, load_yaml
-from .params import block_params, resolve_fluid, resolve_globals
+from .params import block_params, follows_failed, resolve_fluid, resolve_globals
 from .registry import registry
 from .units import UnitProblem, parse_si
 
@@ -44,7 +45,14 @@ EXPERIMENT_KEYS = (
     "step",
     "cautious",
 )
-_CONNECTION = re.compile(r"^\s*([A-Za-z_]\w*)\.(\w+)\s*->\s*([A-Za-z_]\w*)\.(\w+)\s*$")
+_CONNECTION = re.compile(
+    r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z0-9_]+)\s*->\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z0-9_]+)\s*$"
+)
+_ID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+MAX_BLOCKS = 10_000
+MAX_SAMPLES = 10**8  # (t_end - t_start) / print_interval
+TRUE_WORDS = ("true", "yes", "on")
+FALSE_WORDS = ("false", "no", "off")
 
 
 @dataclass
@@ -53,6 +61,8 @@ class Instance:
     cls: type[Block]
     params: dict[str, Any]
     loc: Location
+    #: where each parameter given in the file was written
+    param_locs: dict[str, Location] = field(default_factory=dict)
 
 
 @dataclass
@@ -163,8 +173,8 @@ def diagram_from_node(root: Node, file: str, overrides: dict[str, str]) -> Diagr
     experiment = _experiment(top.get("experiment"), gq, block_overrides, problems, root.loc)
     outputs = _outputs(top.get("outputs"), problems)
     diagram = Diagram(
-        name=str(top["name"].value) if "name" in top else Path(file).stem,
-        description=str(top["description"].value) if "description" in top else "",
+        name=_text(top.get("name"), "name", problems) or Path(file).stem,
+        description=_text(top.get("description"), "description", problems) or "",
         file=file,
         globals={
             k: q if isinstance(q, str) else float(q.to_base_units().magnitude)
@@ -189,9 +199,53 @@ def diagram_from_node(root: Node, file: str, overrides: dict[str, str]) -> Diagr
                 hint=suggest(head, instances),
             )
     if not problems:
+        _check_blocks(diagram, problems)
+    if not problems:
         check_wiring(diagram, problems)
+    if not problems:
+        _check_atol(diagram, top.get("experiment"), problems)
     problems.raise_if_any()
     return diagram
+
+
+def _text(node: Node | None, key: str, problems: ProblemList) -> str | None:
+    """``name``/``description``: a line of text (a number is taken as its text)."""
+    if node is None:
+        return None
+    v = node.value
+    if isinstance(v, str) and (v.strip() or key == "description"):
+        return v
+    if isinstance(v, int | float) and not isinstance(v, bool):
+        return str(v)
+    problems.add(
+        f"diagram.bad-{key}",
+        key,
+        "must be text",
+        location=node.loc,
+        expected="a line of text",
+        got="nothing" if v is None or v == "" else type(v).__name__,
+    )
+    return None
+
+
+def _check_atol(d: Diagram, node: Node | None, problems: ProblemList) -> None:
+    """Every per-state ``atol`` names a state of the diagram."""
+    if not isinstance(d.experiment.atol, dict) or node is None or not node.is_map:
+        return
+    anode = node.get("atol")
+    states = {f"{i.id}.{s.name}" for i in d.instances.values() for s in i.cls.states}
+    for name in d.experiment.atol:
+        if name not in states:
+            problems.add(
+                "experiment.atol-unknown",
+                f"experiment.atol.{name}",
+                "not a state of the diagram",
+                location=anode.key_locs.get(name, anode.loc) if anode is not None else node.loc,
+                expected="block.state",
+                got=repr(name),
+                hint=suggest(name, states)
+                or (f"states are: {', '.join(sorted(states))}" if states else "no states"),
+            )
 
 
 def _instances(
@@ -215,16 +269,34 @@ def _instances(
         )
         return out
     reg = registry()
+    if len(node.value) > MAX_BLOCKS:
+        problems.add(
+            "blocks.too-many",
+            "blocks",
+            f"{len(node.value)} blocks",
+            location=node.loc,
+            expected=f"at most {MAX_BLOCKS} blocks",
+            got=f"{len(node.value)}",
+        )
+        return out
     for bid, bnode in node.value.items():
         loc = node.key_locs[bid]
-        if not re.fullmatch(r"[A-Za-z_]\w*", bid):
+        if not _ID.fullmatch(bid):
+            hint = None
+            folded = unicodedata.normalize("NFKC", bid)
+            if folded != bid and _ID.fullmatch(folded):
+                hint = (
+                    f"{bid!r} reads as {folded!r} once Unicode-normalised; "
+                    f"write {folded!r} (and mind a block of that name)"
+                )
             problems.add(
                 "blocks.bad-id",
                 f"block {bid!r}",
-                "ids are identifiers",
+                "ids are ASCII identifiers",
                 location=loc,
-                expected="letters, digits and '_' (not starting with a digit)",
-                got=bid,
+                expected="ASCII letters, digits and '_' (not starting with a digit)",
+                got=repr(bid),
+                hint=hint,
             )
             continue
         if not bnode.is_map or "type" not in bnode.value:
@@ -247,15 +319,16 @@ def _instances(
                     expected="type, params",
                     got=key,
                 )
-        code = str(bnode.value["type"].value)
-        cls = reg.get(code)
+        code = bnode.value["type"].value
+        cls = reg.get(code) if isinstance(code, str) else None
         if cls is None:
             problems.add(
                 "blocks.unknown-type",
                 f"block {bid!r}",
-                f"unknown block type {code!r}",
+                f"unknown block type {code!r}"[:200],
                 location=bnode.value["type"].loc,
-                hint=suggest(code, reg) or "run 'blockflow blocks' to list the library",
+                hint=(suggest(code, reg) if isinstance(code, str) else None)
+                or "run 'blockflow blocks' to list the library",
             )
             continue
         pnode = bnode.value.get("params")
@@ -263,8 +336,43 @@ def _instances(
         if mine:
             pnode = _with_overrides(pnode, mine, bnode.loc)
         params = block_params(cls, pnode, gq, fluid, bid, problems, base_dir, loc)
-        out[bid] = Instance(bid, cls, params, loc)
+        plocs = dict(pnode.key_locs) if pnode is not None and pnode.is_map else {}
+        for k, v in pnode.value.items() if pnode is not None and pnode.is_map else ():
+            plocs[k] = v.loc
+        out[bid] = Instance(bid, cls, params, loc, plocs)
     return out
+
+
+def _check_blocks(d: Diagram, problems: ProblemList) -> None:
+    """Run what a block computes from its parameters alone when it is compiled (state sizes,
+    time-event programs: STEPPER moves, UD00 stages, TF0 coefficients), so that their errors are
+    diagram problems located at the block's parameter, not failures of the compiler."""
+    for inst in d.instances.values():
+        if any(v is None for v in inst.params.values()):
+            continue  # already reported
+        cls = inst.cls
+        try:
+            for s in cls.states:
+                if callable(s.size):
+                    s.size(inst.params)
+            if hasattr(cls, "time_events"):
+                pv = [inst.params[p.name] for p in cls.params]
+                cls.time_events(d.experiment.t_end, *pv)
+        except (BlockflowError, ValueError, ArithmeticError, TypeError, IndexError) as exc:
+            message = str(exc)
+            if message.startswith(f"{cls.code}: "):
+                message = message[len(cls.code) + 2 :]
+            named = [p.name for p in cls.params if re.search(rf"\b{p.name}\b", message)]
+            vectors = [p.name for p in cls.params if p.kind == "vector"]
+            if not named and len(vectors) == 1:
+                named = vectors  # 'every stage must be ...': the block's one program
+            loc = inst.param_locs.get(named[0], inst.loc) if named else inst.loc
+            problems.add(
+                "blocks.bad-params",
+                f"block {inst.id!r} ({cls.code})" + (f" parameter {named[0]!r}" if named else ""),
+                message if isinstance(exc, BlockflowError) else f"{type(exc).__name__}: {message}",
+                location=loc,
+            )
 
 
 def _with_overrides(pnode: Node | None, mine: dict[str, str], loc: Location) -> Node:
@@ -358,6 +466,8 @@ def _experiment(
         try:
             x = parse_si(value, "s", gq)
         except UnitProblem as exc:
+            if follows_failed(value, problems):
+                return default
             problems.add(
                 "experiment.bad-value",
                 f"experiment.{key}",
@@ -387,7 +497,11 @@ def _experiment(
     exp.t_end = t_end if t_end is not None else 1.0
     exp.print_interval = dt if dt is not None else 1e-3
     if "solver" in given:
-        s = str(given["solver"][0]).lower()
+        s = (
+            given["solver"][0].lower()
+            if isinstance(given["solver"][0], str)
+            else repr(given["solver"][0])
+        )
         if s not in SOLVERS:
             problems.add(
                 "experiment.bad-solver",
@@ -400,53 +514,100 @@ def _experiment(
             )
         else:
             exp.solver = s
-    for key in ("rtol",):
-        if key in given:
+
+    def positive(value: Any, what: str, vloc: Location, key: str) -> float | None:
+        """A finite positive plain number (YAML number or numeric text), or None + problem."""
+        x: float | None = None
+        if not isinstance(value, bool) and isinstance(value, int | float | str):
             try:
-                exp.rtol = float(given[key][0])
-                if not exp.rtol > 0:
-                    raise ValueError
-            except (TypeError, ValueError):
-                problems.add(
-                    "experiment.bad-value",
-                    f"experiment.{key}",
-                    "must be a positive number",
-                    location=given[key][1],
-                    expected="e.g. 1e-6",
-                    got=repr(given[key][0]),
-                )
+                x = float(value)
+            except (ValueError, OverflowError):
+                x = None
+        if x is None or not math.isfinite(x) or not x > 0:
+            problems.add(
+                "experiment.bad-value",
+                f"experiment.{key}",
+                f"must be a finite positive number{what}",
+                location=vloc,
+                expected="e.g. 1e-6",
+                got=repr(value)[:60] if not isinstance(value, Node) else "a mapping",
+            )
+            return None
+        return x
+
+    if "rtol" in given:
+        r = positive(given["rtol"][0], " below 1", given["rtol"][1], "rtol")
+        if r is not None and r >= 1:
+            problems.add(
+                "experiment.bad-value",
+                "experiment.rtol",
+                "must be a finite positive number below 1",
+                location=given["rtol"][1],
+                expected="e.g. 1e-6",
+                got=repr(given["rtol"][0]),
+            )
+        elif r is not None:
+            exp.rtol = r
     if "atol" in given:
         raw, aloc = given["atol"]
         if isinstance(raw, Node):
             exp.atol = {}
             for var, vnode in raw.value.items():
-                try:
-                    exp.atol[var] = float(vnode.value)
-                except (TypeError, ValueError):
-                    problems.add(
-                        "experiment.bad-value",
-                        f"experiment.atol.{var}",
-                        "must be a number",
-                        location=vnode.loc,
-                        expected="a positive number in the state's SI unit",
-                        got=repr(vnode.value),
-                    )
+                a = positive(vnode.value, " (the state's SI unit)", vnode.loc, f"atol.{var}")
+                if a is not None:
+                    exp.atol[var] = a
+        elif isinstance(raw, list):
+            problems.add(
+                "experiment.bad-value",
+                "experiment.atol",
+                "must be a number or a mapping",
+                location=aloc,
+                expected="a number, or {block.state: number}",
+                got="a list",
+            )
         else:
-            try:
-                exp.atol = float(raw)
-            except (TypeError, ValueError):
-                problems.add(
-                    "experiment.bad-value",
-                    "experiment.atol",
-                    "must be a number or a mapping",
-                    location=aloc,
-                    expected="a number, or {block.state: number}",
-                    got=repr(raw),
-                )
+            a = positive(raw, "", aloc, "atol")
+            if a is not None:
+                exp.atol = a
     ms = time("max_step", math.inf)
+    if "max_step" in given and ms is not None and not ms > 0:
+        problems.add(
+            "experiment.not-positive",
+            "experiment.max_step",
+            "must be positive",
+            location=given["max_step"][1],
+            expected="> 0 s",
+            got=f"{ms:g} s",
+        )
+        ms = math.inf
     exp.max_step = ms if ms is not None else math.inf
-    if "cautious" in given and given["cautious"][0]:
-        exp.max_step = min(exp.max_step, exp.print_interval)
+    if "cautious" in given:
+        raw, cloc = given["cautious"]
+        word = raw.strip().lower() if isinstance(raw, str) else None
+        if isinstance(raw, bool) or word in TRUE_WORDS + FALSE_WORDS:
+            if raw is True or word in TRUE_WORDS:
+                exp.max_step = min(exp.max_step, exp.print_interval)
+        else:
+            problems.add(
+                "experiment.bad-value",
+                "experiment.cautious",
+                "must be true or false",
+                location=cloc,
+                expected="true | false",
+                got=repr(raw)[:60] if not isinstance(raw, Node) else "a mapping",
+            )
+    if t_end is not None and dt is not None and dt > 0 and t_end > t_start:
+        samples = (t_end - t_start) / dt
+        if not samples <= MAX_SAMPLES:
+            problems.add(
+                "experiment.too-many-samples",
+                "experiment.print_interval",
+                f"the run would record {samples:.3g} samples",
+                location=given["print_interval"][1],
+                expected=f"at most {MAX_SAMPLES:.0e} samples ((t_end - t_start) / print_interval)",
+                got=f"{samples:.3g}",
+                hint="a longer print_interval or a shorter run",
+            )
     exp.step = time("step", None) if "step" in given else None
     if exp.solver in ("euler", "rk4") and exp.step is None:
         exp.step = exp.print_interval / 10
@@ -475,4 +636,17 @@ def _outputs(node: Node | None, problems: ProblemList) -> list[tuple[str, Locati
             got=repr(node.plain()),
         )
         return None
-    return [(str(item.value), item.loc) for item in node.value]
+    out = []
+    for item in node.value:
+        if not isinstance(item.value, str):
+            problems.add(
+                "outputs.unknown",
+                "output",
+                "not a variable name",
+                location=item.loc,
+                expected="block.variable",
+                got="a list or mapping" if item.is_list or item.is_map else repr(item.value),
+            )
+            continue
+        out.append((item.value, item.loc))
+    return out

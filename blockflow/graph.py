@@ -76,10 +76,20 @@ def needed_variables(d: Diagram, g: nx.DiGraph) -> set[VarRef]:
             used = cls.input_names() if cls.state_inputs is None else cls.state_inputs
             for i in used:
                 seeds.update(d.drivers.get((inst.id, i), []))
-    needed = set(seeds)
-    for s in seeds:
-        needed |= nx.ancestors(g, s)
-    return needed
+    return _with_ancestors(g, seeds)
+
+
+def _with_ancestors(g: nx.DiGraph, nodes: set[VarRef]) -> set[VarRef]:
+    """``nodes`` and everything they depend on, in one sweep (not one search per node: a chain
+    of n blocks would cost n^2)."""
+    out = {v for v in nodes if v in g}
+    stack = list(out)
+    while stack:
+        for p in g.predecessors(stack.pop()):
+            if p not in out:
+                out.add(p)
+                stack.append(p)
+    return out
 
 
 def schedule(d: Diagram, g: nx.DiGraph, only: set[VarRef] | None = None) -> list[Call]:
@@ -88,10 +98,7 @@ def schedule(d: Diagram, g: nx.DiGraph, only: set[VarRef] | None = None) -> list
     ``only`` restricts the schedule to the given outputs (and what they depend on).
     """
     if only is not None:
-        keep = set(only)
-        for v in only:
-            keep |= nx.ancestors(g, v)
-        g = g.subgraph(keep)
+        g = g.subgraph(_with_ancestors(g, set(only)))
     level: dict[VarRef, int] = {}
     for node in nx.topological_sort(g):
         preds = list(g.predecessors(node))
@@ -112,19 +119,17 @@ def schedule(d: Diagram, g: nx.DiGraph, only: set[VarRef] | None = None) -> list
         for k, lv in enumerate(lvls):
             pending += by_level[lv]
             nxt = lvls[k + 1] if k + 1 < len(lvls) else None
+            own = aliases_of(d, bid)
             if nxt is not None and all(
-                level[s] > nxt
-                for v in pending
-                for s in g.successors((bid, v))
-                if s not in aliases_of(d, bid)
+                level[s] > nxt for v in pending for s in g.successors((bid, v)) if s not in own
             ):
                 continue
             merged.append((lv, pending))
             pending = []
         for lv, outs in merged:
             calls.append((lv, Call(bid, tuple(sorted(outs, key=_declared_order(d, bid))))))
-    order = list(d.instances)
-    calls.sort(key=lambda c: (c[0], not c[1].alias, order.index(c[1].block)))
+    order = {bid: k for k, bid in enumerate(d.instances)}
+    calls.sort(key=lambda c: (c[0], not c[1].alias, order[c[1].block]))
     return [c for _, c in calls]
 
 

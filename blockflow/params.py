@@ -7,6 +7,7 @@ import gzip
 import io
 import re
 import tokenize
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -16,8 +17,16 @@ import pint
 from .block import Block, Param
 from .errors import Location, ProblemList, suggest
 from .expressions import ExpressionError, compile_expression
-from .loader import Node
-from .units import UnitProblem, parse_si, quantity, registry
+from .loader import Node, read_bounded
+from .units import (
+    DIMENSIONLESS,
+    FUNCTION_NAMES,
+    MAX_EXPRESSION_CHARS,
+    UnitProblem,
+    parse_si,
+    quantity,
+    registry,
+)
 
 _WORD = re.compile(r"^[A-Za-z_]\w*$")
 
@@ -70,6 +79,11 @@ def resolve_globals(
         progressed = False
         for name, (text, loc) in list(pending.items()):
             deps = _names_in(text) & set(raw) - {name} if isinstance(text, str) else set()
+            if deps & problems.failed_globals:
+                del pending[name]  # its dependency's problem is reported; this one follows
+                problems.failed_globals.add(name)
+                progressed = True
+                continue
             if deps - set(values):
                 continue
             del pending[name]
@@ -82,6 +96,7 @@ def resolve_globals(
             try:
                 values[name] = quantity(text, {k: values[k] for k in deps})
             except UnitProblem as exc:
+                problems.failed_globals.add(name)
                 problems.add(
                     "globals.bad-value",
                     f"global {name!r}",
@@ -105,9 +120,18 @@ def resolve_globals(
     return values
 
 
+def follows_failed(value: Any, problems: ProblemList) -> bool:
+    """True when ``value`` uses a global whose own problem is already reported."""
+    if not isinstance(value, str) or not problems.failed_globals:
+        return False
+    return bool(_names_in(value) & problems.failed_globals)
+
+
 def _undefined_hint(text: str, known: dict[str, Any]) -> str | None:
     ureg = registry()
-    for name in _names_in(text):
+    if len(text) > MAX_EXPRESSION_CHARS:
+        return None
+    for name in _names_in(text) - FUNCTION_NAMES:
         if isinstance(known.get(name), str):
             return (
                 f"global {name!r} holds the word {known[name]!r}; words only fit choice parameters"
@@ -121,6 +145,35 @@ def _undefined_hint(text: str, known: dict[str, Any]) -> str | None:
     return None
 
 
+MAX_TABLE_BYTES = 16 * 1024 * 1024  # a table file, after decompression
+
+
+def _read_table_text(path: Path) -> str:
+    """The text of a table file: a regular file (never a FIFO or a device) of bounded size,
+    ``.gz`` decompressed with the same bound, UTF-8."""
+    try:
+        data = read_bounded(path, MAX_TABLE_BYTES)
+        if path.suffix == ".gz":
+            with gzip.GzipFile(fileobj=io.BytesIO(data)) as fh:
+                data = fh.read(MAX_TABLE_BYTES + 1)
+            if len(data) > MAX_TABLE_BYTES:
+                raise ValueError(f"decompresses to more than {MAX_TABLE_BYTES} bytes")
+    except OSError as exc:
+        raise UnitProblem(f"cannot read table file {path}: {exc.strerror or exc}") from None
+    except (ValueError, EOFError, zlib.error, gzip.BadGzipFile) as exc:
+        raise UnitProblem(f"cannot read table file {path}: {exc}") from None
+    if b"\x00" in data:
+        at = data.index(b"\x00")
+        raise UnitProblem(f"table file {path} is not a text file (NUL byte at byte offset {at})")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise UnitProblem(
+            f"table file {path} is not UTF-8 text (byte {data[exc.start]:#04x} at byte offset "
+            f"{exc.start})"
+        ) from None
+
+
 def load_table(node: Node, base_dir: Path) -> tuple[np.ndarray, np.ndarray]:
     """A ``table`` parameter: ``path.csv`` (first two columns) or ``{file:, x:, y:}`` (columns by
     header name).  Paths are relative to the diagram file; ``.gz`` is read transparently; the
@@ -128,38 +181,66 @@ def load_table(node: Node, base_dir: Path) -> tuple[np.ndarray, np.ndarray]:
     spec = node.plain()
     if isinstance(spec, str):
         spec = {"file": spec}
-    if not isinstance(spec, dict) or "file" not in spec:
+    if not isinstance(spec, dict) or not isinstance(spec.get("file"), str) or not spec["file"]:
         raise UnitProblem(
-            "not a table", "'file.csv' or {file: ..., x: column, y: column}", repr(spec)
+            "not a table", "'file.csv' or {file: ..., x: column, y: column}", repr(spec)[:80]
         )
-    path = (base_dir / str(spec["file"])).resolve()
-    opener = gzip.open if path.suffix == ".gz" else open
+    unknown = set(spec) - {"file", "x", "y"}
+    if unknown:
+        raise UnitProblem(
+            f"unknown table key {sorted(unknown)[0]!r}", "file, x, y", repr(sorted(unknown)[0])
+        )
+    path = (base_dir / spec["file"]).resolve()
+    text = _read_table_text(path)
     try:
-        with opener(path, "rt", newline="") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise UnitProblem(f"cannot read table file {path}: {exc.strerror or exc}") from None
-    header = rows[0]
-    try:
-        data = np.array(rows[1:], dtype=float)
-    except ValueError:
-        raise UnitProblem(f"table file {path} has non-numeric rows") from None
+        rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r]
+    except csv.Error as exc:
+        raise UnitProblem(f"table file {path} is not CSV: {exc}") from None
+    if not rows:
+        raise UnitProblem(f"table file {path} is empty", "a header line and >= 2 rows", "nothing")
+    header = [h.strip() for h in rows[0]]
     cols = []
     for key, default in (("x", 0), ("y", 1)):
         name = spec.get(key)
         if name is None:
             cols.append(default)
-        elif name in header:
-            cols.append(header.index(name))
+        elif str(name) in header:
+            cols.append(header.index(str(name)))
         else:
             raise UnitProblem(
                 f"table file {path} has no column {name!r}",
                 suggest(str(name), header) or "one of its header names",
                 repr(name),
             )
-    x, y = data[:, cols[0]].copy(), data[:, cols[1]].copy()
-    if x.size < 2 or np.any(np.diff(x) < 0):
-        raise UnitProblem(f"table {path}: x column must have >= 2 non-decreasing values")
+    if len(header) <= max(cols):
+        raise UnitProblem(
+            f"table file {path} has {len(header)} column{'s' if len(header) != 1 else ''}",
+            f"at least {max(cols) + 1} columns (x and y)",
+            repr(rows[0])[:80],
+        )
+    if len(rows) < 3:
+        raise UnitProblem(
+            f"table file {path} has {len(rows) - 1} data row{'s' if len(rows) != 2 else ''}",
+            "a header line and at least 2 rows",
+            f"{len(rows) - 1}",
+        )
+    for n, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise UnitProblem(
+                f"table file {path} line {n} has {len(row)} fields, the header {len(header)}",
+                f"{len(header)} fields",
+                repr(row)[:80],
+            )
+    try:
+        data = np.array([[row[cols[0]], row[cols[1]]] for row in rows[1:]], dtype=float)
+    except ValueError as exc:
+        raise UnitProblem(f"table file {path} has non-numeric rows: {exc}") from None
+    if not np.all(np.isfinite(data)):
+        n = int(np.argmax(~np.all(np.isfinite(data), axis=1))) + 2
+        raise UnitProblem(f"table file {path} line {n}: value is not finite")
+    x, y = data[:, 0].copy(), data[:, 1].copy()
+    if np.any(np.diff(x) < 0):
+        raise UnitProblem(f"table {path}: x column must be non-decreasing")
     return x, y
 
 
@@ -177,9 +258,9 @@ def param_value(
         if param.kind == "table":
             return load_table(node, base_dir)
         if param.kind == "choice":
-            if isinstance(globals_.get(value), str):
+            if isinstance(value, str) and isinstance(globals_.get(value), str):
                 value = globals_[value]
-            if value not in param.choices:
+            if not isinstance(value, str) or value not in param.choices:
                 problems.add(
                     "param.bad-choice",
                     subject,
@@ -194,8 +275,10 @@ def param_value(
         if param.kind == "expression":
             if not isinstance(value, str | int | float):
                 raise UnitProblem("not an expression", "an expression of u and t", repr(value))
+            if isinstance(value, bool):
+                raise UnitProblem("not an expression", "an expression of u and t", repr(value))
             try:
-                return compile_expression(str(value))
+                return compile_expression(str(value), subject)
             except ExpressionError as exc:
                 problems.add(
                     "param.bad-expression",
@@ -220,7 +303,13 @@ def param_value(
             return tuple(out)
         x = _scalar(param, value, globals_)
     except UnitProblem as exc:
-        hint = _undefined_hint(str(value), globals_) if isinstance(value, str) else None
+        if follows_failed(value, problems):
+            return None
+        hint = (
+            _undefined_hint(str(value), globals_)
+            if isinstance(value, str) and param.kind != "table"
+            else None
+        )
         problems.add(
             "param.bad-value",
             subject,
@@ -237,7 +326,8 @@ def param_value(
             subject,
             "value out of bounds",
             location=node.loc,
-            expected=param.bounds_text() + (f" {param.unit}" if param.unit else ""),
+            expected=param.bounds_text()
+            + (f" {param.unit}" if param.unit not in ("", DIMENSIONLESS) else ""),
             got=f"{x:g}",
         )
         return None
@@ -245,8 +335,20 @@ def param_value(
 
 
 def _scalar(param: Param, value: Any, globals_: dict[str, pint.Quantity]) -> float:
+    if isinstance(value, bool) and param.unit == "":
+        return 1.0 if value else 0.0  # a flag (UD00 cyclic: true)
     if isinstance(value, bool):
-        return 1.0 if value else 0.0
+        raise UnitProblem(
+            "a boolean is not a number",
+            f"a value in {param.unit or 'signal units'}",
+            str(value).lower(),
+        )
+    if isinstance(value, dict | list | Node):
+        raise UnitProblem(
+            "not a number or quantity",
+            f"a value in {param.unit or 'signal units'}",
+            "a list" if isinstance(value, list) else "a mapping",
+        )
     if value is None:
         raise UnitProblem("empty value", f"a value in {param.unit}", "nothing")
     return parse_si(value, param.unit, globals_)
@@ -357,6 +459,8 @@ def resolve_fluid(
         try:
             out[name] = parse_si(vnode.value, unit, globals_)
         except UnitProblem as exc:
+            if follows_failed(vnode.value, problems):
+                continue
             problems.add(
                 "fluid.bad-value",
                 f"fluid property {name!r}",

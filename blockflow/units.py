@@ -9,12 +9,21 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 import re
 from typing import Any
 
 import pint
+from pint import pint_eval
+from pint.util import string_preprocessor
 
 _SIGNAL_UNITS = ("", "1", "-")
+#: a parameter declared in unit "1" is a pure number: a unit with a dimension is refused
+DIMENSIONLESS = "1"
+#: limits that keep a tiny hostile value ('9**9**9**9', a 100 kB unit string) fast to refuse
+MAX_EXPRESSION_CHARS = 1000
+MAX_NESTING = 32
+MAX_UNIT_EXPONENT = 64.0
 
 
 @functools.cache
@@ -39,6 +48,7 @@ def is_signal_unit(unit: str) -> bool:
     return unit in _SIGNAL_UNITS
 
 
+FUNCTION_NAMES = frozenset({"max", "min", "sqrt", "abs"})
 _FUNCTION_NAME = re.compile(r"\b(max|min|sqrt|abs)\s*\(")
 
 
@@ -72,6 +82,8 @@ def _functions(text: str, values: dict[str, pint.Quantity]) -> tuple[str, dict[s
             raise UnitProblem(
                 f"{fn}() takes {'one argument' if fn in ('sqrt', 'abs') else 'arguments'}"
             )
+        if fn == "sqrt" and args[0].magnitude < 0:
+            raise UnitProblem("sqrt() of a negative value", "a value >= 0", f"{args[0]:~P}")
         try:
             if fn in ("max", "min"):
                 mags = [a.to(args[0].units).magnitude for a in args]
@@ -88,6 +100,73 @@ def _functions(text: str, values: dict[str, pint.Quantity]) -> tuple[str, dict[s
     return text, values
 
 
+def _short(text: str) -> str:
+    return repr(text if len(text) <= 60 else text[:40] + "...")
+
+
+def _check_text(text: str) -> None:
+    """Refuse, before any evaluation, what would be slow or deep to evaluate."""
+    if len(text) > MAX_EXPRESSION_CHARS:
+        raise UnitProblem(
+            f"value of {len(text)} characters is too long",
+            f"at most {MAX_EXPRESSION_CHARS} characters",
+            _short(text),
+        )
+    if not text.strip():
+        raise UnitProblem("empty value", "a number or 'value unit'", repr(text))
+    depth = 0
+    for ch in text:
+        depth += (ch == "(") - (ch == ")")
+        if depth > MAX_NESTING:
+            raise UnitProblem(
+                "parentheses nested too deeply", f"at most {MAX_NESTING} levels", _short(text)
+            )
+
+
+def _plain_number(x: Any) -> float:
+    if isinstance(x, pint.Quantity):
+        if x.dimensionless:
+            return float(x.to("").magnitude)
+        raise UnitProblem(f"an exponent must be a plain number, not {x:~P}")
+    return float(x)
+
+
+def _power(left: Any, right: Any) -> Any:
+    """``**`` with float arithmetic (an integer power tower overflows at once instead of
+    computing a number with millions of digits) and a bounded exponent of a unit."""
+    exp = _plain_number(right)
+    if isinstance(left, pint.Quantity):
+        if not left.unitless and abs(exp) > MAX_UNIT_EXPONENT:
+            raise UnitProblem(f"exponent {exp:g} of a unit is too large")
+        return left.__class__(float(left.magnitude), left.units) ** exp
+    return float(left) ** exp
+
+
+_BINARY = dict(pint_eval._BINARY_OPERATOR_MAP, **{"**": _power})
+
+
+def _parse(ureg: pint.UnitRegistry, text: str, values: dict[str, pint.Quantity]) -> Any:
+    """``ureg.parse_expression`` with integers read as floats and a safe ``**``."""
+    for p in ureg.preprocessors:
+        text = p(text)
+    text = string_preprocessor(text)
+
+    def token(tok: Any) -> Any:
+        value = ureg._eval_token(tok, **values)
+        if isinstance(value, int) and not isinstance(value, bool):
+            return float(value)  # OverflowError for an integer beyond the float range
+        return value
+
+    return pint_eval.build_eval_tree(pint_eval.tokenizer(text)).evaluate(token, bin_op=_BINARY)
+
+
+def _real(q: pint.Quantity, text: Any) -> pint.Quantity:
+    m = q.magnitude
+    if isinstance(m, complex) or not isinstance(m, numbers.Real):
+        raise UnitProblem("not a real number", "a real value", f"{m!r} from {_short(str(text))}")
+    return q
+
+
 def quantity(text: Any, values: dict[str, pint.Quantity] | None = None) -> pint.Quantity:
     """Parse a number, a ``number unit`` string or an arithmetic expression into a Quantity.
 
@@ -95,49 +174,81 @@ def quantity(text: Any, values: dict[str, pint.Quantity] | None = None) -> pint.
     """
     ureg = registry()
     values = {k: v for k, v in (values or {}).items() if isinstance(v, pint.Quantity)}
-    if isinstance(text, str) and "(" in text:
-        text, values = _functions(text, values or {})
     if isinstance(text, bool):
-        return ureg.Quantity(float(text))
+        raise UnitProblem(
+            "a boolean is not a number", "a number or 'value unit'", repr(text).lower()
+        )
     if isinstance(text, int | float):
-        return ureg.Quantity(float(text))
+        try:
+            return ureg.Quantity(float(text))
+        except OverflowError:
+            raise UnitProblem("number too large", "a finite number", _short(str(text))) from None
     if not isinstance(text, str):
         raise UnitProblem("not a number or quantity", "a number or 'value unit'", repr(text))
+    _check_text(text)
+    original = text
+    if "(" in text:
+        text, values = _functions(text, values)
     try:
-        q = ureg.parse_expression(text, **(values or {}))
+        q = _parse(ureg, text, values)
+    except UnitProblem:
+        raise
     except pint.UndefinedUnitError as exc:
         names = ", ".join(sorted(exc.unit_names)) if hasattr(exc, "unit_names") else str(exc)
         raise UnitProblem(f"unknown unit or undefined global {names!s}") from None
     except (pint.DimensionalityError, pint.DefinitionSyntaxError, SyntaxError) as exc:
-        raise UnitProblem(f"cannot evaluate {text!r}: {exc}") from None
+        raise UnitProblem(f"cannot evaluate {_short(original)}: {exc}") from None
+    except (OverflowError, ZeroDivisionError) as exc:
+        what = "overflow" if isinstance(exc, OverflowError) else "division by zero"
+        raise UnitProblem(f"cannot evaluate {_short(original)}: {what}") from None
     except Exception as exc:  # pint raises plain exceptions for malformed input
-        raise UnitProblem(f"cannot evaluate {text!r}: {type(exc).__name__}: {exc}") from None
+        raise UnitProblem(
+            f"cannot evaluate {_short(original)}: {type(exc).__name__}: {str(exc)[:200]}"
+        ) from None
     if not isinstance(q, pint.Quantity):
-        q = ureg.Quantity(float(q))
-    return q
+        try:
+            q = ureg.Quantity(float(q))
+        except (TypeError, ValueError):
+            raise UnitProblem(
+                "not a real number", "a real value", f"{q!r} from {_short(original)}"
+            ) from None
+    return _real(q, original)
 
 
 def to_si(q: pint.Quantity, unit: str) -> float:
-    """Convert to the expected SI unit; a dimensionless number is taken as already SI."""
+    """Convert to the expected SI unit; a bare number is taken as already SI.
+
+    A signal (unit ``""``) takes any unit and is converted to SI base units; a pure number (unit
+    ``"1"``) takes a bare number or a dimensionless one (``50 %``); any other unit needs a value
+    of its dimension (``1 deg`` is no time)."""
     ureg = registry()
-    if is_signal_unit(unit):
-        # signals carry whatever the user means; a unit, if given, is converted to SI base units
-        value = q.to_base_units().magnitude
-    elif q.dimensionless and not q.unitless:
-        value = q.to(unit).magnitude
-    elif q.unitless:
-        value = q.magnitude
-    else:
-        try:
+    bare = q.units == ureg.dimensionless
+    try:
+        if unit == DIMENSIONLESS:
+            if not q.dimensionless:
+                raise UnitProblem(
+                    "wrong dimension: a pure number takes no unit",
+                    expected="a number without a unit (dimensionless)",
+                    got=f"{q:~P} ({q.dimensionality})",
+                )
+            value = q.to("").magnitude
+        elif is_signal_unit(unit):
+            # signals carry whatever the user means; a unit, if given, becomes SI base units
+            value = q.to_base_units().magnitude
+        elif bare:
+            value = q.magnitude
+        else:
             value = q.to(unit).magnitude
-        except pint.DimensionalityError:
-            got = f"{q:~P}" if q.units != ureg.dimensionless else str(q.magnitude)
-            raise UnitProblem(
-                "wrong dimension",
-                expected=f"a value in {unit} ({ureg.Unit(unit).dimensionality})",
-                got=f"{got} ({q.dimensionality})",
-            ) from None
-    value = float(value)
+        value = float(value)
+    except pint.DimensionalityError:
+        got = f"{q:~P}" if not bare else str(q.magnitude)
+        raise UnitProblem(
+            "wrong dimension",
+            expected=f"a value in {unit} ({ureg.Unit(unit).dimensionality})",
+            got=f"{got} ({q.dimensionality})",
+        ) from None
+    except (TypeError, OverflowError):
+        raise UnitProblem("not a real number", "a finite real value", repr(q.magnitude)) from None
     if not math.isfinite(value):
         raise UnitProblem("value is not finite", "a finite number", repr(value))
     return value

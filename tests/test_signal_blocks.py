@@ -22,7 +22,7 @@ import pytest
 from scipy import signal
 
 import blockflow
-from blockflow.errors import BlockflowError
+from blockflow.errors import BlockflowError, DiagramError
 from blockflow.expressions import compile_expression
 from blockflow.registry import block_type
 
@@ -116,13 +116,14 @@ def test_tf0_realization_matches_scipy_tf2ss():
 
 @pytest.mark.parametrize("num, den", [("[1, 2, 3]", "[1, 1]"), ("[1]", "[0, 1]"), ("[1]", "[2]")])
 def test_tf0_rejects_improper_or_degenerate(num, den):
-    d = blockflow.diagram_from_text(
-        f"blockflow: 1\nblocks:\n  c: {{type: CONS00}}\n"
-        f"  tf: {{type: TF0, params: {{num: {num}, den: {den}}}}}\n"
-        "connections: [c.out -> tf.in]\nexperiment: {t_end: 1, print_interval: 0.1}\n"
-    )
-    with pytest.raises(BlockflowError, match="TF0"):
-        blockflow.compile_diagram(d)
+    # a located diagram problem at load time (before the compiler sees the block)
+    with pytest.raises(DiagramError, match="TF0") as info:
+        blockflow.diagram_from_text(
+            f"blockflow: 1\nblocks:\n  c: {{type: CONS00}}\n"
+            f"  tf: {{type: TF0, params: {{num: {num}, den: {den}}}}}\n"
+            "connections: [c.out -> tf.in]\nexperiment: {t_end: 1, print_interval: 0.1}\n"
+        )
+    assert info.value.problems[0].location.line == 4
 
 
 def test_int0_of_a_ramp():

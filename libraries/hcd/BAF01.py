@@ -90,7 +90,7 @@ class PistonClearance(Block):
         Param("D", "m", 0.16, "piston diameter", gt=0.0),
         Param("c", "m", 0.0, "radial clearance (0: sealed)", ge=0.0),
         Param("L", "m", 0.05, "sealing length of the piston", gt=0.0),
-        Param("ecc", "", 0.0, "relative eccentricity (0 concentric, 1 touching)", ge=0.0, le=1.0),
+        Param("ecc", "1", 0.0, "relative eccentricity (0 concentric, 1 touching)", ge=0.0, le=1.0),
         Param("b", "N*s/m", 0.0, "viscous friction coefficient (seals)", ge=0.0),
         Param(
             "shear",

@@ -68,7 +68,7 @@ class LaminarLeakage(Block):
         Param("d", "m", 0.018, "gap diameter (geometry)", gt=0.0),
         Param("c", "m", 5e-6, "radial clearance (geometry)", ge=0.0),
         Param("L", "m", 1e-3, "leakage length (geometry)", gt=0.0),
-        Param("ecc", "", 0.0, "relative eccentricity (geometry)", ge=0.0, le=1.0),
+        Param("ecc", "1", 0.0, "relative eccentricity (geometry)", ge=0.0, le=1.0),
         Param("k", "m**3/(s*Pa)", 1e-12, "conductance (coefficient)", ge=0.0),
         Param("rho", "kg/m**3", 850.0, "fluid density", gt=0.0, fluid="density"),
         Param("nu", "m**2/s", 4.6e-5, "kinematic viscosity", gt=0.0, fluid="viscosity"),

@@ -12,10 +12,10 @@ LAND_PARAMS = (
     Param("d_rod", "m", 0.0, "rod diameter on the port-1 side (land face area)", ge=0.0),
     Param("lap", "m", 0.0, "underlap (> 0) or overlap (< 0) at zero displacement"),
     Param("c", "m", 5e-6, "radial clearance", ge=0.0),
-    Param("Cq", "", 0.7, "discharge coefficient (maximum, for flow_number)", gt=0.0),
+    Param("Cq", "1", 0.7, "discharge coefficient (maximum, for flow_number)", gt=0.0),
     Param("regime", "", "cubic", "regularisation near dp = 0", kind="choice", choices=REGIMES),
     Param("dp_tr", "Pa", 1e4, "transition pressure of the cubic regularisation", gt=0.0),
-    Param("lambda_crit", "", 100.0, "critical flow number (flow_number)", gt=0.0),
+    Param("lambda_crit", "1", 100.0, "critical flow number (flow_number)", gt=0.0),
     Param(
         "area_model",
         "",

@@ -77,10 +77,10 @@ class FixedOrifice(Block):
         ),
         Param("A", "m**2", 1e-6, "orifice area (spec = area)", gt=0.0),
         Param("d", "m", 1e-3, "orifice diameter (spec = diameter)", gt=0.0),
-        Param("Cq", "", 0.7, "discharge coefficient (maximum, for flow_number)", gt=0.0),
+        Param("Cq", "1", 0.7, "discharge coefficient (maximum, for flow_number)", gt=0.0),
         Param("regime", "", "cubic", "regularisation near dp = 0", kind="choice", choices=REGIMES),
         Param("dp_tr", "Pa", 1e4, "transition pressure of the cubic regularisation", gt=0.0),
-        Param("lambda_crit", "", 100.0, "critical flow number (flow_number)", gt=0.0),
+        Param("lambda_crit", "1", 100.0, "critical flow number (flow_number)", gt=0.0),
         Param("rho", "kg/m**3", 850.0, "fluid density", gt=0.0, fluid="density"),
         Param(
             "nu", "m**2/s", 4.6e-5, "kinematic viscosity (flow_number)", gt=0.0, fluid="viscosity"

@@ -130,9 +130,9 @@ class ScrewNut(Block):
             kind="choice",
             choices=HANDS,
         ),
-        Param("eta_d", "", 1.0, "efficiency, screw driving the nut", gt=0.0, le=1.0),
-        Param("eta_b", "", 1.0, "efficiency, nut driving the screw (<= 0: self-locking)", le=1.0),
-        Param("mu", "", 0.1, "thread friction coefficient (friction = coefficient)", ge=0.0),
+        Param("eta_d", "1", 1.0, "efficiency, screw driving the nut", gt=0.0, le=1.0),
+        Param("eta_b", "1", 1.0, "efficiency, nut driving the screw (<= 0: self-locking)", le=1.0),
+        Param("mu", "1", 0.1, "thread friction coefficient (friction = coefficient)", ge=0.0),
         Param("dm", "m", 0.02, "mean thread diameter (friction = coefficient)", gt=0.0),
         Param(
             "beta", "rad", 0.0, "thread flank half-angle (15 degree trapezoidal)", ge=0.0, lt=1.5

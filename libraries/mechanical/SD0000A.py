@@ -76,7 +76,7 @@ class SpringDamper(Block):
         Param("G", "Pa", 85.7e9, "shear modulus of the wire (stiffmode = geometry)", gt=0.0),
         Param("sdiam", "m", 0.02, "mean coil diameter (stiffmode = geometry)", gt=0.0),
         Param("wdiam", "m", 0.002, "wire diameter (stiffmode = geometry)", gt=0.0),
-        Param("ncoils", "", 10.0, "number of active coils (stiffmode = geometry)", gt=0.0),
+        Param("ncoils", "1", 10.0, "number of active coils (stiffmode = geometry)", gt=0.0),
     )
     feedthrough = {
         "F1": ("v1", "x1", "v2", "x2"),

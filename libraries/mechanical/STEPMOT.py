@@ -66,7 +66,7 @@ class StepperMotorTorque(Block):
     )
     params = (
         Param("k", "N*m/rad", 1.0, "holding stiffness at equilibrium", gt=0.0),
-        Param("Nr", "", 50.0, "number of rotor teeth (sine law period 2 pi / Nr)", gt=0.0),
+        Param("Nr", "1", 50.0, "number of rotor teeth (sine law period 2 pi / Nr)", gt=0.0),
         Param("c", "N*m*s/rad", 0.0, "damping on the rotor speed", ge=0.0),
         Param(
             "law",

@@ -43,7 +43,7 @@ class SecondOrderLag(Block):
     )
     params = (
         Param("fn", "Hz", 1.0, "undamped natural frequency", gt=0.0),
-        Param("zeta", "", 1.0, "damping ratio", ge=0.0),
+        Param("zeta", "1", 1.0, "damping ratio", ge=0.0),
         Param("k", "", 1.0, "static gain"),
         Param("y0", "", 0.0, "initial output"),
     )

@@ -7,6 +7,7 @@ from blockflow.block import Block, Internal, Mode, Out, Param, Port
 from blockflow.errors import BlockflowError
 
 FORMS = ("staircase", "ramp")
+MAX_EVENTS = 1_000_000  # a staircase program has one time event per pulse
 
 
 @functools.lru_cache(maxsize=64)
@@ -27,6 +28,13 @@ def pulse_schedule(frequency: float, moves: tuple, form: float) -> tuple[tuple[f
         if bad:
             raise BlockflowError(
                 f"STEPPER: every move must be [start time, signed pulse count]; got {bad}"
+            )
+    if form < 0.5:
+        total = sum(abs(c) for _, c in pairs)
+        if not total <= MAX_EVENTS:
+            raise BlockflowError(
+                f"STEPPER: 'moves' program of {total:g} pulses in staircase form is more than "
+                f"{MAX_EVENTS} time events; use form: ramp for long moves"
             )
     events: list[tuple[float, ...]] = []
     n = 0.0

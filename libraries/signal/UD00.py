@@ -129,6 +129,11 @@ class PiecewiseLinear(Block):
         rows, active, _, period = stage_layout(stages)
         if not rows:
             return ()
+        if cyclic > 0.5 and period > 0.0 and not (t_end - t0) / period * len(active) <= 1e6:
+            raise BlockflowError(
+                f"UD00: cyclic 'stages' of period {period:g} s repeat more than 1e6 times "
+                "before t_end"
+            )
         times = []
         k = 0
         while True:
