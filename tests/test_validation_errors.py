@@ -32,7 +32,7 @@ class Spec:
 
 def at(path: Path, marked: str) -> tuple[int, int]:
     before, _, after = marked.partition("|")
-    for n, line in enumerate(path.read_text().splitlines(), start=1):
+    for n, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
         k = line.find(before + after)
         if k >= 0:
             return n, k + len(before) + 1
@@ -213,6 +213,91 @@ CASES: dict[str, list[Spec]] = {
             "print_interval: |-1 ms",
             {"subject": "experiment.print_interval", "got": "-0.001 s"},
         )
+    ],
+    # ---- hostile inputs (issue 8): refused where they are written ----
+    "yaml_alias_bomb.yaml": [
+        Spec("yaml.alias-bomb", "a7: &a7 [|*a6", {"subject": "alias *a6", "hint": "aliases"})
+    ],
+    "yaml_python_tag.yaml": [
+        Spec(
+            "yaml.tag",
+            "tau: |!!python",
+            {"message": "'!!python/object/apply:os.system'", "hint": "no YAML tags"},
+        )
+    ],
+    "yaml_too_deep.yaml": [Spec("yaml.too-deep", None, {"message": "deeper than 50 levels"})],
+    "yaml_control_character.yaml": [
+        Spec("yaml.bad-character", "bell |\x07", {"message": "U+0007"})
+    ],
+    "binary_latin1.yaml": [
+        Spec("file.unreadable", None, {"message": "not UTF-8): byte 0xe9 at byte offset 22"})
+    ],
+    "param_dimensionless_unit.yaml": [
+        Spec(
+            "param.bad-value",
+            "tau: |1 deg",
+            {"message": "wrong dimension", "expected": "[time]", "got": "deg (dimensionless)"},
+        )
+    ],
+    "param_percent.yaml": [
+        Spec("param.bad-value", "tau: |'50 %'", {"message": "wrong dimension", "got": "%"})
+    ],
+    "param_boolean.yaml": [
+        Spec("param.bad-value", "tau: |true", {"message": "boolean", "got": "true"})
+    ],
+    "param_pure_number_with_unit.yaml": [
+        Spec(
+            "param.bad-value",
+            "Cq: |0.7 mm",
+            {"subject": "parameter 'Cq'", "message": "pure number", "got": "0.7 mm ([length])"},
+        )
+    ],
+    "global_power_tower.yaml": [
+        # one problem: t_two and lag.tau use t_lag and are not reported again
+        Spec("globals.bad-value", "t_lag: |9**9", {"message": "overflow"})
+    ],
+    "experiment_bad_settings.yaml": [
+        Spec("experiment.bad-value", "rtol: |.inf", {"subject": "experiment.rtol"}),
+        Spec("experiment.bad-value", "atol: |.nan", {"subject": "experiment.atol"}),
+        Spec("experiment.not-positive", "max_step: |0", {"subject": "experiment.max_step"}),
+        Spec(
+            "experiment.bad-value",
+            "cautious: |maybe",
+            {"expected": "true | false", "got": "'maybe'"},
+        ),
+    ],
+    "experiment_atol_unknown_state.yaml": [
+        Spec("experiment.atol-unknown", "atol: {|lag.y", {"got": "'lag.y'", "hint": "'lag.x'"})
+    ],
+    "expression_arity.yaml": [
+        Spec("param.bad-expression", "expr: |'sin", {"message": "sin() takes 1 argument, got 2"})
+    ],
+    "block_id_lookalike.yaml": [
+        Spec("blocks.bad-id", "|a\ufb01: {type", {"message": "ASCII", "hint": "'afi'"})
+    ],
+    "stepper_moves_odd.yaml": [
+        Spec(
+            "blocks.bad-params",
+            "moves: |[0.1 s",
+            {"subject": "'motor' (STEPPER) parameter 'moves'", "message": "pairs"},
+        )
+    ],
+    "tf0_improper.yaml": [
+        Spec(
+            "blocks.bad-params",
+            "num: |[1, 2, 3]",
+            {"subject": "'tf' (TF0) parameter 'num'", "message": "proper"},
+        )
+    ],
+    "ud00_stage_pairs.yaml": [
+        Spec(
+            "blocks.bad-params",
+            "stages: |[[0, 1]",
+            {"subject": "'u' (UD00) parameter 'stages'", "message": "[start value, end value"},
+        )
+    ],
+    "table_header_only.yaml": [
+        Spec("param.bad-value", "table: |table_header_only.csv", {"message": "0 data rows"})
     ],
     "many_problems.yaml": [
         Spec("param.unknown", "params: {|kk: 1}", {"hint": "'k'"}),

@@ -1,0 +1,13 @@
+blockflow: 1
+blocks:
+  src: {type: CONS00, params: {k: 1}}
+  lag: {type: LAG1, params: {tau: 5 ms}}
+connections:
+  - src.out -> lag.in
+experiment:
+  t_end: 1 s
+  print_interval: 10 ms
+  rtol: .inf
+  atol: .nan
+  max_step: 0
+  cautious: maybe
