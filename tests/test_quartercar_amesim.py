@@ -134,14 +134,35 @@ def group(case: str, data_path: str) -> str:
     return "springs"
 
 
+#: where diagrams/quartercar/random.yaml reads its recorded road (relative to the diagram)
+SHARED_RESULTS = "../../../shared/validation/amesim-quartercar/results/"
+REPO_RESULTS = "../../tests/data/amesim-quartercar/results/"
+
+
+def diagram(case: str, **overrides: str) -> blockflow.Diagram:
+    """The case's diagram, its table files (the random road) read from the in-repo copy of
+    AMESim's results instead of ../shared, so the case runs in a clone without it."""
+    path = DIAGRAMS / f"{case}.yaml"
+    text = path.read_text().replace(SHARED_RESULTS, REPO_RESULTS)
+    return blockflow.diagram_from_text(text, str(path), dict(overrides))
+
+
+def test_the_random_road_is_read_from_the_repository():
+    text = (DIAGRAMS / "random.yaml").read_text()
+    name = "b4b2525_Deel2_Random_amesim.csv.gz"
+    assert SHARED_RESULTS + name in text or REPO_RESULTS + name in text
+    assert (DIAGRAMS / REPO_RESULTS / name).resolve() == REF / "results" / name
+    assert (REF / "results" / name).is_file()
+
+
 @cache
 def case_blocks(case: str) -> tuple[str, ...]:
-    return tuple(blockflow.load_diagram(DIAGRAMS / f"{case}.yaml").instances)
+    return tuple(diagram(case).instances)
 
 
 @cache
 def run(case: str, **overrides: str) -> blockflow.Trace:
-    return blockflow.run(DIAGRAMS / f"{case}.yaml", dict(overrides))
+    return blockflow.run(diagram(case, **overrides))
 
 
 def errors(case: str, trace: blockflow.Trace | None = None) -> dict[str, tuple[float, str]]:
@@ -150,9 +171,7 @@ def errors(case: str, trace: blockflow.Trace | None = None) -> dict[str, tuple[f
     t_ref, ref = reference(case)
     k = np.rint(t_ref / 0.01).astype(int)
     np.testing.assert_allclose(trace.t[k], t_ref, atol=1e-9)
-    model_events = blockflow.compile_diagram(
-        blockflow.load_diagram(DIAGRAMS / f"{case}.yaml")
-    ).time_events
+    model_events = blockflow.compile_diagram(diagram(case)).time_events
     at_jump = np.zeros(len(t_ref), bool)
     for te, _, _ in model_events:
         if te > t_ref[0]:  # a jump after the start: AMESim may log either side of it
