@@ -146,3 +146,25 @@ def test_the_hand_written_model_holds_at_the_leakage_balance(values):
     rel = max(abs(g / expected - 1) for g in got)
     print(f"\n{'+'.join(ROWS[values])}: model hold error vs leakage balance {rel:.3g} relative")
     assert rel <= TOL_HOLD_MODEL, (got, expected)
+
+
+def test_the_hand_written_model_is_converged():
+    """Its error is far below what the comparisons above assert: LSODA (odeint) and DOP853
+    (solve_ivp), both at rtol 1e-10, agree on the A3 ramp."""
+    values = ("9 MPa", "3 MPa", "400 Hz")
+    p, _, lsoda = cylinder_model.run(FIG11, overrides(*values, "ramp"))
+    _, _, dop = cylinder_model.run(FIG11, overrides(*values, "ramp"), method="DOP853")
+    err = np.max(np.abs(lsoda["x"] - dop["x"]))
+    print(f"\nA3 ramp: max |x_p,LSODA - x_p,DOP853| = {err:.3g} m")
+    assert err < 2e-12  # measured 3.5e-13 m
+    assert np.max(np.abs(lsoda["p1"] - dop["p1"])) < 1e-3 * p.ps  # the pressure too
+
+
+def test_end_stops_push_only():
+    p = cylinder_model.Params()
+    assert cylinder_model.stop_force(0.0, 1.0, p) == 0.0  # free stroke
+    assert cylinder_model.stop_force(p.x_lo - 1e-6, 0.0, p) == pytest.approx(p.k_stop * 1e-6)
+    assert cylinder_model.stop_force(p.stroke + 1e-6, 0.0, p) == pytest.approx(-p.k_stop * 1e-6)
+    # leaving a stop fast: the damper would pull, the contact does not
+    assert cylinder_model.stop_force(p.x_lo - 1e-9, 1.0, p) == 0.0
+    assert cylinder_model.stop_force(p.stroke + 1e-9, -1.0, p) == 0.0
