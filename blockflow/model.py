@@ -9,8 +9,11 @@ every variable for recording.
 
 from __future__ import annotations
 
+import builtins
 import functools
 import math
+import re
+import traceback
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -56,6 +59,9 @@ class Model:
     #: the outputs recorded at every sample (those the kept names need) and their evaluator
     record_vars: list[VarRef] = field(default_factory=list)
     record: Any = None
+    #: line of the generated source -> the block whose call or expression is on it
+    line_owner: dict[int, str] = field(default_factory=dict)
+    source_name: str = ""
 
     @property
     def n_states(self) -> int:
@@ -122,12 +128,38 @@ class Model:
             k += 1
         return y
 
+    def raised_in(self, exc: BaseException) -> SimulationError | None:
+        """The block a Python exception came from (its traceback through the generated code,
+        or ``apply_event``/``initialize`` of one block) and the time, or None."""
+        for frame, lineno in reversed(list(traceback.walk_tb(exc.__traceback__))):
+            code, where = frame.f_code, frame.f_locals
+            bid = None
+            if code.co_filename == self.source_name:
+                bid = self.line_owner.get(lineno)
+            elif code.co_name in ("apply_event", "block_args", "_initialize"):
+                bid = where.get("bid") or getattr(where.get("inst"), "id", None)
+            if bid is None or bid not in self.diagram.instances:
+                continue
+            t = where.get("t")
+            t = float(t) if isinstance(t, int | float) else None
+            when = f"t = {t:.9g} s: " if t is not None else ""
+            return SimulationError(
+                f"{when}block {bid!r} ({self.diagram.instances[bid].cls.code}) raised "
+                f"{type(exc).__name__}: {exc}",
+                block=bid,
+                time=t,
+            )
+        return None
+
     def diagnose(self, t: float, y: np.ndarray) -> SimulationError:
         """Name the first block whose output or derivative is not finite at (t, y)."""
         values = np.empty(len(self.variables))
         try:
             self.evaluate(t, y, values)
         except Exception as exc:  # a block raised: report it with the time
+            located = self.raised_in(exc)
+            if located is not None:
+                return located
             return SimulationError(f"t = {t:.9g} s: {type(exc).__name__}: {exc}", time=t)
         for k, (bid, var) in enumerate(self.variables):
             if not math.isfinite(values[k]):
@@ -207,7 +239,8 @@ def compile_diagram(d: Diagram, inline: bool = True) -> Model:
     model_modes = list(modes0)
     namespace["M"] = model_modes
     namespace["_nonfinite"] = None
-    exec(compile(source, f"<blockflow model {d.name}>", "exec"), namespace)  # noqa: S102 - generated from declarations
+    source_name = f"<blockflow model {d.name}>"
+    exec(compile(source, source_name, "exec"), namespace)  # noqa: S102 - generated from declarations
     t_events = []
     for inst in d.instances.values():
         if hasattr(inst.cls, "time_events"):
@@ -230,6 +263,8 @@ def compile_diagram(d: Diagram, inline: bool = True) -> Model:
         model_modes,
         record_vars,
         namespace["record"],
+        _line_owners(source, gen, states),
+        source_name,
     )
 
     def nonfinite(t: float, y: Any) -> None:
@@ -237,6 +272,34 @@ def compile_diagram(d: Diagram, inline: bool = True) -> Model:
 
     namespace["_nonfinite"] = nonfinite
     return model
+
+
+_ASSIGNED = re.compile(r"^    ([\w, ]+?) = ")
+_NAME = re.compile(r"\b(v\d+|d\d+|g_\w+)\b")
+
+
+def _line_owners(source: str, gen: _Generator, states: list[StateSlot]) -> dict[int, str]:
+    """Which block each line of the generated source computes (outputs ``vN``, derivatives
+    ``dN``, zero crossings ``g_<block>``); a line without one (a continuation, a check) belongs
+    to the last block assigned above it in the same function."""
+    names = {local: bid for (bid, _), local in gen.local.items()}
+    names.update({f"d{s.start}": s.block for s in states})
+    names.update({f"g_{bid}": bid for bid in gen.d.instances})
+    owners: dict[int, str] = {}
+    current = None
+    for lineno, line in enumerate(source.splitlines(), start=1):
+        if line.startswith("def "):
+            current = None
+            continue
+        m = _ASSIGNED.match(line)
+        if m:
+            found = [names[n] for n in _NAME.findall(m.group(1)) if n in names]
+            current = found[0] if found else None
+        elif line[4:5].strip():  # another statement (a check, out[k] = ..., return)
+            current = None
+        if current is not None:
+            owners[lineno] = current
+    return owners
 
 
 #: a block announcing more time events than this is refused (each one restarts the integrator:
@@ -331,7 +394,9 @@ class _Generator:
         self.d = d
         self.states = states
         self.mode_index = mode_index
-        self.namespace: dict[str, Any] = {"__builtins__": {}}
+        # no builtins in the generated code, but __import__: numpy's C methods (ndarray.sum)
+        # import their Python helpers lazily at the first call, through the caller's builtins
+        self.namespace: dict[str, Any] = {"__builtins__": {"__import__": builtins.__import__}}
         self.local: dict[VarRef, str] = {}
         for inst in d.instances.values():
             for o in inst.cls.output_names():

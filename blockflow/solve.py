@@ -17,7 +17,7 @@ import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, odeint, solve_ivp
 
 from .diagram import Experiment
-from .errors import SimulationError
+from .errors import BlockflowError, SimulationError
 from .model import Model
 from .trace import Trace
 
@@ -129,6 +129,13 @@ def simulate(model: Model, exp: Experiment | None = None) -> Trace:
         return _simulate(model, exp)
     except SimulationError as exc:
         raise _in_file(exc, model.diagram.file) from exc
+    except BlockflowError:
+        raise
+    except Exception as exc:  # a block function raised (math domain error, ...)
+        located = model.raised_in(exc) or SimulationError(
+            f"{type(exc).__name__}: {exc} (raised outside the blocks' code)"
+        )
+        raise _in_file(located, model.diagram.file) from exc
 
 
 def _in_file(exc: SimulationError, file: str) -> SimulationError:
@@ -284,6 +291,9 @@ def _odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
     except SimulationError:
         raise
     except Exception as exc:  # a block raised inside the integration
+        located = model.raised_in(exc)
+        if located is not None:
+            raise located from exc
         raise _solver_failure(
             model,
             exp,
@@ -498,6 +508,9 @@ def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
         ) from None
     except _Crashed as crash:
         stats.steps += budget.steps
+        located = model.raised_in(crash.exc)
+        if located is not None:
+            raise located from crash.exc
         raise _solver_failure(
             model,
             exp,
@@ -510,6 +523,9 @@ def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
     except SimulationError:
         raise
     except Exception as exc:  # the solver's set-up (first step size) or a block at ta
+        located = model.raised_in(exc)
+        if located is not None:
+            raise located from exc
         raise _solver_failure(
             model,
             exp,

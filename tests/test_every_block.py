@@ -12,12 +12,16 @@ through pytest-timeout.  ``python tests/every_block.py`` prints the whole outcom
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import yaml
 from every_block import SCENARIOS, T_END, library_codes, located_problems, run_case
 
+import blockflow.registry
 from blockflow import SimulationError, compile_diagram, load_diagram, simulate, solve
+from blockflow.block import Block, In, Out, Port, State
 from blockflow.diagram import SOLVERS, Experiment
 from blockflow.errors import BlockflowError
 from blockflow.registry import registry
@@ -267,3 +271,69 @@ def test_the_engine_reads_a_lazy_time_event_program_only_up_to_its_bound():
     assert info.value.codes == ["blocks.too-many-events"]
     assert str(info.value).count("d.yaml:3:8: block 'src' (ENDLESS)") == 1
     assert f"more than {MAX_TIME_EVENTS} time events" in str(info.value)
+
+
+# ---- a block that raises is named (issue 8) ----------------------------------------------------
+
+
+class _SqrtOfRest(Block):
+    """Test-only: ``y = sqrt(1 - x)`` with ``dx/dt = u``: a math domain error once x > 1.
+
+    AMESim: none (test block ZZTDOMAIN, registered only inside the test that uses it).
+
+    Equations
+    ---------
+    dx/dt = u;  y = sqrt(1 - x)
+
+    Sign convention
+    ---------------
+    None (plain signals).
+    """
+
+    code = "ZZTDOMAIN"
+    description = "test-only: raises ValueError once its integral passes 1"
+    ports = (
+        Port(1, "in", "signal", "u", value=In("u", "input")),
+        Port(2, "out", "signal", "y", value=Out("y", "sqrt(1 - x)")),
+    )
+    states = (State("x", "", "integral of u"),)
+
+    @staticmethod
+    def outputs(t, u, x):
+        return (math.sqrt(1.0 - x),)
+
+    @staticmethod
+    def derivatives(t, u, x):
+        return (u,)
+
+
+RAISING = """\
+blockflow: 1
+blocks:
+  src: {type: CONS00, params: {k: 200}}
+  bad: {type: ZZTDOMAIN}
+  lag: {type: LAG1, params: {tau: 1 ms}}
+connections: [src.out -> bad.in, WIRE]
+experiment: {t_end: 10 ms, print_interval: 1 ms, solver: SOLVER}
+"""
+
+
+@pytest.mark.parametrize("wire", ["bad.out -> lag.in", "src.out -> lag.in"], ids=["rhs", "record"])
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_a_block_that_raises_is_named_with_the_time(solver, wire, tmp_path):
+    """x = 200 t passes 1 at t = 5 ms: the ValueError from inside the derivative evaluation
+    (``rhs``: the lag needs y) or from recording (nothing needs y) is a SimulationError naming
+    block 'bad' and a time from 5 ms on, under every solver (was a bare ValueError, or a solver
+    failure naming the wrong state)."""
+    blockflow.registry._EXTRA["ZZTDOMAIN"] = _SqrtOfRest  # registered for this test only
+    blockflow.registry.registry.cache_clear()
+    try:
+        with pytest.raises(SimulationError) as info:
+            _run_file(tmp_path, RAISING.replace("WIRE", wire).replace("SOLVER", solver))
+    finally:
+        del blockflow.registry._EXTRA["ZZTDOMAIN"]
+        blockflow.registry.registry.cache_clear()
+    err = info.value
+    _assert_located(err, "bad")
+    assert "raised ValueError: math domain error" in str(err)
+    assert 0.005 - 1e-9 <= err.time <= 0.006 + 1e-9
