@@ -426,9 +426,19 @@ def simulate(
         args = (p, formulation, n_a, ta, rate)
         if method == "LSODA":
             times = np.concatenate(([ta], ts, [tb]))
-            sol = odeint(
-                rhs, y, times, args=args, tfirst=True, rtol=rtol, atol=atol, mxstep=1_000_000
+            sol, info = odeint(
+                rhs,
+                y,
+                times,
+                args=args,
+                tfirst=True,
+                rtol=rtol,
+                atol=atol,
+                mxstep=1_000_000,
+                full_output=True,
             )
+            if info["message"] != "Integration successful.":
+                raise RuntimeError(f"odeint failed on [{ta}, {tb}]: {info['message']}")
             out[inside] = sol[1:-1]
             y = sol[-1]
         else:
