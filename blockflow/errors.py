@@ -38,6 +38,7 @@ class BlockDefinitionError(BlockflowError):
 
 
 MAX_MESSAGE_CHARS = 2000
+MAX_PROBLEMS_SHOWN = 100  # in the message; ``problems`` keeps every one
 
 
 def _cap(text: str) -> str:
@@ -92,7 +93,10 @@ class DiagramError(BlockflowError):
         self.problems = list(problems)
         n = len(self.problems)
         head = f"{n} problem{'s' if n != 1 else ''} in diagram"
-        super().__init__(head + ":\n" + "\n".join(f"  {p}" for p in self.problems))
+        shown = "\n".join(f"  {p}" for p in self.problems[:MAX_PROBLEMS_SHOWN])
+        if n > MAX_PROBLEMS_SHOWN:
+            shown += f"\n  ... and {n - MAX_PROBLEMS_SHOWN} more"
+        super().__init__(head + ":\n" + shown)
 
     @property
     def codes(self) -> list[str]:
@@ -135,9 +139,22 @@ class ProblemList:
         return bool(self.items)
 
 
+MAX_SUGGEST_CHOICES = 200
+#: after this many problems, hints that search names are left out (each search costs)
+MAX_SUGGESTIONS = 50
+
+
 def suggest(name: str, choices: Iterable[str]) -> str | None:
     """A 'did you mean' hint for a misspelt name, or None when nothing is close."""
-    close = difflib.get_close_matches(name, list(choices), n=3, cutoff=0.6)
+    if len(name) > 100:
+        return None  # difflib is quadratic; no real name is this long
+    choices = list(choices)
+    if len(choices) > MAX_SUGGEST_CHOICES:  # a huge diagram: only names that look alike
+        head = name[:1].lower()
+        choices = [c for c in choices if c[:1].lower() == head and abs(len(c) - len(name)) <= 3][
+            :MAX_SUGGEST_CHOICES
+        ]
+    close = difflib.get_close_matches(name, choices, n=3, cutoff=0.6)
     if not close:
         lowered = {c.lower(): c for c in choices}
         if name.lower() in lowered:

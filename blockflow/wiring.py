@@ -11,7 +11,7 @@ from collections import defaultdict
 from .block import Block, In, Out, Port
 from .diagram import Connection, Diagram
 from .domains import DOMAINS
-from .errors import ProblemList, suggest
+from .errors import MAX_SUGGESTIONS, ProblemList, suggest
 from .registry import registry
 
 VarRef = tuple[str, str]  # (block id, variable name)
@@ -28,7 +28,8 @@ def _resolve_port(
             f"connection {c.text!r}",
             f"no block {bid!r}",
             location=c.loc,
-            hint=suggest(bid, d.instances) or f"blocks are: {', '.join(d.instances)}",
+            hint=(suggest(bid, d.instances) if len(problems.items) < MAX_SUGGESTIONS else None)
+            or f"blocks are: {', '.join(d.instances)}",
         )
         return None
     port = inst.cls.port(pref)
@@ -201,6 +202,7 @@ def _check_outputs(d: Diagram, problems: ProblemList) -> None:
             f"output {text!r}",
             "no such variable or port",
             location=loc,
-            hint=suggest(text, names) or "write block.variable; 'blockflow doc TYPE' lists them",
+            hint=(suggest(text, names) if len(problems.items) < MAX_SUGGESTIONS else None)
+            or "write block.variable; 'blockflow doc TYPE' lists them",
         )
     d.outputs = expanded  # type: ignore[assignment]

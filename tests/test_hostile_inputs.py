@@ -152,6 +152,21 @@ def hand_cases() -> list[dict]:
         dict(name="fx-pow-tower", text=fx("9**9**9**9"), expect="any"),
         dict(name="gain-chain-3000", text=chain(3000, "GA00"), expect="ok"),
         dict(name="constants-3000", text=constants(3000), expect="ok"),
+        dict(name="long-key", text=lag() + "x" * 100_000 + ": 1\n", expect="error"),
+        dict(name="long-block-id", text=lag().replace("src", "s" * 100_000), expect="error"),
+        dict(
+            name="long-connection",
+            text=constants(3000).replace(
+                "experiment", "connections: [c1.out -> " + "c" * 50_000 + ".in]\nexperiment"
+            ),
+            expect="error",
+        ),
+        dict(name="many-outputs", text=lag() + "outputs: [" + ", ".join(["lag.y"] * 20000) + "]\n"),
+        dict(
+            name="many-unknown-outputs",
+            text=constants(3000) + "outputs: [" + ", ".join(f"c{k}.z" for k in range(5000)) + "]\n",
+            expect="error",
+        ),
         dict(name="constants-10001", text=constants(10_001), expect="error"),
         dict(
             name="one-line-60000",
