@@ -134,25 +134,22 @@ def group(case: str, data_path: str) -> str:
     return "springs"
 
 
-#: where diagrams/quartercar/random.yaml reads its recorded road (relative to the diagram)
-SHARED_RESULTS = "../../../shared/validation/amesim-quartercar/results/"
-REPO_RESULTS = "../../tests/data/amesim-quartercar/results/"
-
-
 def diagram(case: str, **overrides: str) -> blockflow.Diagram:
-    """The case's diagram, its table files (the random road) read from the in-repo copy of
-    AMESim's results instead of ../shared, so the case runs in a clone without it."""
-    path = DIAGRAMS / f"{case}.yaml"
-    text = path.read_text().replace(SHARED_RESULTS, REPO_RESULTS)
-    return blockflow.diagram_from_text(text, str(path), dict(overrides))
+    return blockflow.load_diagram(DIAGRAMS / f"{case}.yaml", dict(overrides))
 
 
-def test_the_random_road_is_read_from_the_repository():
-    text = (DIAGRAMS / "random.yaml").read_text()
-    name = "b4b2525_Deel2_Random_amesim.csv.gz"
-    assert SHARED_RESULTS + name in text or REPO_RESULTS + name in text
-    assert (DIAGRAMS / REPO_RESULTS / name).resolve() == REF / "results" / name
-    assert (REF / "results" / name).is_file()
+def test_the_random_road_is_amesims_recorded_road():
+    """random.yaml replays diagrams/quartercar/data/random_road.csv: AMESim's own recorded
+    SIGRAND0 output, bit for bit (the generator is not public)."""
+    import csv
+    import gzip
+
+    x, y = diagram("random").instances["random"].params["table"]
+    with gzip.open(REF / "results" / "b4b2525_Deel2_Random_amesim.csv.gz", "rt") as f:
+        rows = list(csv.reader(f))
+    cols = [rows[0].index("time"), rows[0].index("random@random")]
+    amesim = np.array([[float(r[c]) for c in cols] for r in rows[1:]])
+    assert np.array_equal(x, amesim[:, 0]) and np.array_equal(y, amesim[:, 1])
 
 
 @cache

@@ -3,7 +3,7 @@ name: quartercar_1dof_sine
 description: >
   AMESim 1-DOF model (8100769_Deel1_1dof_sine): a 1 Hz, 50 mm sine displacement through
   XVLC01 drives an 800 kg mass over a spring-damper.  Reference:
-  /work/shared/validation/amesim-quartercar/results/8100769_Deel1_1dof_sine_amesim.csv.gz (variable step, tolerance 1e-7).
+  tests/data/amesim-quartercar/results/8100769_Deel1_1dof_sine_amesim.csv.gz (variable step, tolerance 1e-7).
 blocks:
   sine:   {type: SIN0, params: {f: 1 Hz, level0: 0, a: 0.05, phi: 0 deg}}
   road:   {type: XVLC01, params: {tau: 0.1 ms, V0: 0 m/s}}

@@ -3,7 +3,7 @@ name: quartercar_free
 description: >
   AMESim quarter-car (b4b2525_Deel1_free): free vibration from a 0.1 m body displacement.
   ground -> tyre -> wheel(port 2) ; wheel(port 1) -> suspension -> body.  Reference:
-  /work/shared/validation/amesim-quartercar/results/b4b2525_Deel1_free_amesim.csv.gz (variable step, tolerance 1e-7).
+  tests/data/amesim-quartercar/results/b4b2525_Deel1_free_amesim.csv.gz (variable step, tolerance 1e-7).
 blocks:
   ground:     {type: V001}
   tyre:       {type: SD0000A, params: {k: 300000 N/m, c: 1000 N*s/m}}

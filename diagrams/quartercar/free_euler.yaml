@@ -3,7 +3,7 @@ name: quartercar_free_euler
 description: >
   AMESim quarter-car (HEAD_Deel1_free_euler): free vibration from a 0.1 m body displacement,
   fixed-step explicit Euler h = 1 ms as AMESim ran it.  ground -> tyre -> wheel -> suspension
-  -> body; reference /work/shared/validation/amesim-quartercar/results/HEAD_Deel1_free_euler.
+  -> body; reference tests/data/amesim-quartercar/results/HEAD_Deel1_free_euler.
 blocks:
   ground:     {type: V001}
   tyre:       {type: SD0000A, params: {k: 300000 N/m, c: 1000 N*s/m}}

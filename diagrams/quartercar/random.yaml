@@ -2,9 +2,9 @@ blockflow: 1
 name: quartercar_random
 description: >
   AMESim quarter-car (b4b2525_Deel2_Random): random road input (SIGRAND0, 0..20 mm held for 0.1 s) replayed from AMESim's recorded output.  road -> tyre -> wheel(port 2) ; wheel(port 1) -> suspension -> body.  Reference:
-  /work/shared/validation/amesim-quartercar/results/b4b2525_Deel2_Random_amesim.csv.gz (variable step, tolerance 1e-7).
+  tests/data/amesim-quartercar/results/b4b2525_Deel2_Random_amesim.csv.gz (variable step, tolerance 1e-7).
 blocks:
-  random:     {type: TABLE0, params: {interp: hold, table: {file: ../../../shared/validation/amesim-quartercar/results/b4b2525_Deel2_Random_amesim.csv.gz, x: time, y: random@random}, period: 0.1 s}}
+  random:     {type: TABLE0, params: {interp: hold, table: {file: data/random_road.csv, x: time, y: random@random}, period: 0.1 s}}
   road:       {type: XVLC01, params: {tau: 0.1 ms, V0: 0 m/s}}
   tyre:       {type: SD0000A, params: {k: 300000 N/m, c: 1000 N*s/m}}
   wheel:      {type: MAS002, params: {m: 100 kg, theta: 0 deg}}

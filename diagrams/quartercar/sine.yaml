@@ -2,7 +2,7 @@ blockflow: 1
 name: quartercar_sine
 description: >
   AMESim quarter-car (b4b2525_Deel2_Sine): 5 Hz, 20 mm sine road input.  road -> tyre -> wheel(port 2) ; wheel(port 1) -> suspension -> body.  Reference:
-  /work/shared/validation/amesim-quartercar/results/b4b2525_Deel2_Sine_amesim.csv.gz (variable step, tolerance 1e-7).
+  tests/data/amesim-quartercar/results/b4b2525_Deel2_Sine_amesim.csv.gz (variable step, tolerance 1e-7).
 blocks:
   sine:       {type: SIN0, params: {f: 5 Hz, level0: 0, a: 0.02, phi: 0 deg}}
   road:       {type: XVLC01, params: {tau: 0.1 ms, V0: 0 m/s}}

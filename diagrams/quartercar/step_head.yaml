@@ -2,7 +2,7 @@ blockflow: 1
 name: quartercar_step_head
 description: >
   AMESim quarter-car (HEAD_Deel2_Step): 50 mm road step at 5 s.  road -> tyre -> wheel(port 1) ; wheel(port 2) -> suspension -> body.  Reference:
-  /work/shared/validation/amesim-quartercar/results/HEAD_Deel2_Step_amesim.csv.gz (variable step, tolerance 1e-7).
+  tests/data/amesim-quartercar/results/HEAD_Deel2_Step_amesim.csv.gz (variable step, tolerance 1e-7).
 blocks:
   step:       {type: STEP0, params: {out0: 0, out1: 0.05, t0: 5 s}}
   road:       {type: XVLC01, params: {tau: 0.1 ms, V0: 0 m/s}}
