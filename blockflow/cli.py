@@ -349,7 +349,8 @@ def _sweep(a: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    say(f"{len(outcome.traces)} runs -> {escape(str(summary))}")
+    n = len(outcome.traces)
+    say(f"{n if n == len(specs) else f'{n} of {len(specs)}'} runs -> {escape(str(summary))}")
     if rrd is not None and outcome.traces:
         from .rerun_export import runs_to_rerun
 
