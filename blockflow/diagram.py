@@ -51,6 +51,7 @@ _CONNECTION = re.compile(
 _ID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 MAX_BLOCKS = 10_000
 MAX_SAMPLES = 10**8  # (t_end - t_start) / print_interval
+MAX_STEPS = 10**10  # (t_end - t_start) / step or max_step
 TRUE_WORDS = ("true", "yes", "on")
 FALSE_WORDS = ("false", "no", "off")
 
@@ -620,6 +621,17 @@ def _experiment(
             expected="> 0 s",
             got=f"{exp.step:g} s",
         )
+    span = exp.t_end - exp.t_start
+    for key, h in (("step", exp.step), ("max_step", exp.max_step)):
+        if key in given and h is not None and h > 0 and span > 0 and not span / h <= MAX_STEPS:
+            problems.add(
+                "experiment.too-many-steps",
+                f"experiment.{key}",
+                f"the run would take at least {span / h:.3g} steps",
+                location=given[key][1],
+                expected=f"at most {MAX_STEPS:.0e} steps ((t_end - t_start) / {key})",
+                got=f"{h:g} s",
+            )
     return exp
 
 

@@ -75,17 +75,42 @@ def _loc(file: str, mark: yaml.Mark) -> Location:
     return Location(file, mark.line + 1, mark.column + 1)
 
 
+_INT = re.compile(r"^(?:[-+]?[0-9][0-9_]*|0o[0-7_]+|0x[0-9a-fA-F_]+|0b[01_]+)$")
+_FLOAT = re.compile(
+    r"""^(?:[-+]?(?:[0-9][0-9_]*)?\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.X,
+)
+
+
 def _resolvers() -> dict:
-    """SafeLoader's implicit types without YAML 1.1's word booleans and timestamps."""
+    """SafeLoader's implicit types as YAML 1.2 reads them: booleans only true/false (``on``,
+    ``no`` are words), no timestamps, decimal integers (``010`` is ten, not eight; ``1:30``
+    is text, not 90), ``0o``/``0x``/``0b`` prefixes, floats with an exponent or a dot."""
+    dropped = {_STD + t for t in ("bool", "timestamp", "int", "float")}
     out: dict = {}
     for first, pairs in Resolver.yaml_implicit_resolvers.items():
-        kept = [(tag, rx) for tag, rx in pairs if tag not in (_STD + "bool", _STD + "timestamp")]
+        kept = [(tag, rx) for tag, rx in pairs if tag not in dropped]
         if kept:
             out[first] = kept
     words = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
     for first in "tTfF":
         out.setdefault(first, []).insert(0, (_STD + "bool", words))
+    for first in "-+0123456789.":
+        out.setdefault(first, []).extend([(_STD + "int", _INT), (_STD + "float", _FLOAT)])
     return out
+
+
+def _construct_int(loader: SafeConstructor, node: yaml.ScalarNode) -> int:
+    text = node.value.replace("_", "")
+    sign = -1 if text.startswith("-") else 1
+    text = text.lstrip("+-")
+    for prefix, base in (("0o", 8), ("0x", 16), ("0b", 2)):
+        if text.startswith(prefix):
+            return sign * int(text[2:], base)
+    return sign * int(text, 10)
 
 
 try:  # libyaml's scanner and parser (5x faster); the composer stays PyYAML's, with the limits
@@ -150,6 +175,9 @@ class _Loader(Composer, _Parser, SafeConstructor, Resolver):
             return Composer.compose_node(self, parent, index)
         finally:
             self.depth -= 1
+
+
+_Loader.add_constructor(_STD + "int", _construct_int)
 
 
 def _check_expansion(root: yaml.Node, loader: _Loader, file: str) -> None:

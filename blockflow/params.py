@@ -29,6 +29,7 @@ from .units import (
 )
 
 _WORD = re.compile(r"^[A-Za-z_]\w*$")
+_ASCII_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 FLUID_PROPERTIES = {
     "bulk_modulus": "Pa",
@@ -62,6 +63,16 @@ def resolve_globals(
             )
         else:
             for name, vnode in node.value.items():
+                if not _ASCII_NAME.fullmatch(name):
+                    problems.add(
+                        "globals.bad-name",
+                        f"global {name!r}",
+                        "names of globals are ASCII identifiers",
+                        location=node.key_locs[name],
+                        expected="ASCII letters, digits and '_' (not starting with a digit)",
+                        got=repr(name),
+                    )
+                    continue
                 raw[name] = (vnode.value, vnode.loc)
     for name, text in overrides.items():
         if name not in raw:
@@ -121,10 +132,15 @@ def resolve_globals(
 
 
 def follows_failed(value: Any, problems: ProblemList) -> bool:
-    """True when ``value`` uses a global whose own problem is already reported."""
-    if not isinstance(value, str) or not problems.failed_globals:
+    """True when ``value`` (or an item of a list) uses a global whose own problem is already
+    reported."""
+    if not problems.failed_globals:
         return False
-    return bool(_names_in(value) & problems.failed_globals)
+    if isinstance(value, Node):
+        value = value.value
+    if isinstance(value, list):
+        return any(follows_failed(v, problems) for v in value)
+    return isinstance(value, str) and bool(_names_in(value) & problems.failed_globals)
 
 
 def _undefined_hint(text: str, known: dict[str, Any]) -> str | None:
@@ -316,7 +332,7 @@ def param_value(
             str(exc),
             location=node.loc,
             expected=exc.expected or f"a value in {param.unit or 'signal units'}",
-            got=exc.got or repr(value),
+            got=exc.got or repr(node.plain()),
             hint=hint,
         )
         return None

@@ -11,6 +11,7 @@ import functools
 import math
 import numbers
 import re
+import tokenize
 from typing import Any
 
 import pint
@@ -143,6 +144,8 @@ def _power(left: Any, right: Any) -> Any:
 
 
 _BINARY = dict(pint_eval._BINARY_OPERATOR_MAP, **{"**": _power})
+_OPERATORS = frozenset({"+", "-", "*", "/", "**", "(", ")", "%", "//"})
+_END = (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT, tokenize.DEDENT)
 
 
 def _parse(ureg: pint.UnitRegistry, text: str, values: dict[str, pint.Quantity]) -> Any:
@@ -157,7 +160,21 @@ def _parse(ureg: pint.UnitRegistry, text: str, values: dict[str, pint.Quantity])
             return float(value)  # OverflowError for an integer beyond the float range
         return value
 
-    return pint_eval.build_eval_tree(pint_eval.tokenizer(text)).evaluate(token, bin_op=_BINARY)
+    tokens = list(pint_eval.tokenizer(text.strip()))
+    for tok in tokens:
+        if tok.type == tokenize.OP and tok.string not in _OPERATORS:
+            raise UnitProblem(
+                f"{tok.string!r} is not an operator of values",
+                "numbers, units and globals with + - * / ** ( )",
+                _short(text),
+            )
+        if tok.type not in (tokenize.OP, tokenize.NAME, tokenize.NUMBER, *_END):
+            raise UnitProblem(
+                f"{tok.string!r} cannot appear in a value",
+                "numbers, units and globals with + - * / ** ( )",
+                _short(text),
+            )
+    return pint_eval.build_eval_tree(iter(tokens)).evaluate(token, bin_op=_BINARY)
 
 
 def _real(q: pint.Quantity, text: Any) -> pint.Quantity:

@@ -943,6 +943,36 @@ def test_gzip_bomb_table_is_refused(tmp_path):
     assert "more than" in str(info.value) and time.perf_counter() - t0 < 5
 
 
+def test_numbers_are_read_as_yaml_12():
+    from blockflow.loader import load_yaml
+
+    values = load_yaml("a: [010, 0o10, 0x10, 1e-6, 1:30, 1_000, on, 2001-12-14]").plain()["a"]
+    assert values == [10, 8, 16, 1e-6, "1:30", 1000, "on", "2001-12-14"]
+    p = _problem(lag("1:30"))  # once 90 s (YAML 1.1 base 60), now refused
+    assert p.code == "param.bad-value" and p.location.line == 4
+
+
+def test_global_names_are_ascii_identifiers():
+    p = _problem(lag("5 ms", params="t\u0430u: 5 ms"))  # a Cyrillic 'a'
+    assert p.code == "globals.bad-name" and p.location.line == 2
+
+
+@pytest.mark.parametrize(
+    ("setting", "code"),
+    [
+        ("print_interval: 1e-300 s", "experiment.too-many-samples"),
+        ("solver: euler, step: 1e-300 s", "experiment.too-many-steps"),
+        ("max_step: 1e-300 s", "experiment.too-many-steps"),
+    ],
+)
+def test_runs_that_could_never_end_are_refused(setting, code):
+    exp = "experiment: {t_end: 1 s, print_interval: 10 ms, " + setting + "}\n"
+    if "print_interval" in setting:
+        exp = "experiment: {t_end: 1 s, " + setting + "}\n"
+    p = _problem(lag(exp=exp))
+    assert p.code == code and p.location.line == 7
+
+
 @pytest.mark.timeout(60)
 def test_large_diagrams_load_or_are_refused_in_seconds():
     t0 = time.perf_counter()
