@@ -425,8 +425,8 @@ class _Budget:
 
 
 class _Stuck(Exception):
-    def __init__(self, t: float, y: np.ndarray, h: float):
-        self.t, self.y, self.h = t, y, h
+    def __init__(self, t: float, y: np.ndarray, h: float, steps: int, needed: float):
+        self.t, self.y, self.h, self.steps, self.needed = t, y, h, steps, needed
 
 
 class _Crashed(Exception):
@@ -445,8 +445,17 @@ def _counted_method(base: type, budget: _Budget) -> type:
         def _step_impl(self):
             budget.steps += 1
             budget.since_mark += 1
-            if budget.since_mark > MAX_STEPS_BETWEEN_SAMPLES:
-                raise _Stuck(float(self.t), np.array(self.y, dtype=float), _step_size(self))
+            if budget.since_mark > MAX_STEPS_BETWEEN_SAMPLES or (
+                budget.since_mark % 1000 == 0
+                and _steps_needed(self, budget) > 10 * MAX_STEPS_BETWEEN_SAMPLES
+            ):
+                raise _Stuck(
+                    float(self.t),
+                    np.array(self.y, dtype=float),
+                    _step_size(self),
+                    budget.since_mark,
+                    _steps_needed(self, budget),
+                )
             t_before, y_before = float(self.t), np.array(self.y, dtype=float)
             try:
                 result = super()._step_impl()
@@ -462,6 +471,22 @@ def _counted_method(base: type, budget: _Budget) -> type:
 
     Counted.__name__ = Counted.__qualname__ = f"Counted{base.__name__}"
     return Counted
+
+
+def _steps_needed(solver, budget: _Budget) -> float:
+    """After 2000 steps towards one sample, an estimate of the steps still needed to reach it:
+    the fewer of "at this step size" and "with steps growing in proportion to t" (the best an
+    integrator does once the round-off of t limits it: t_end = 1e300 s, BDF's step ~1e-4 t).
+    A run that would need more than 10x the budget stops now, not after it (0: no estimate)."""
+    if budget.since_mark < 2000 or budget.next >= budget.marks.size:
+        return 0.0
+    t, h = abs(float(solver.t)), _step_size(solver)
+    remaining = abs(float(budget.marks[budget.next]) - float(solver.t))
+    if h <= 0.0:
+        return math.inf
+    linear = remaining / h
+    geometric = math.log1p(remaining / t) / math.log1p(h / t) if t > 0.0 else linear
+    return min(linear, geometric)
 
 
 def _step_size(solver) -> float:
@@ -497,8 +522,10 @@ def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
             stuck.t,
             stuck.y,
             atol,
-            f"{exp.solver} took more than {MAX_STEPS_BETWEEN_SAMPLES} steps without reaching the "
-            f"next sample at t = {nxt:.9g} s (step size {stuck.h:.3g} s)",
+            f"{exp.solver} is not reaching the next sample at t = {nxt:.9g} s: {stuck.steps} "
+            f"steps since the last one, step size {stuck.h:.3g} s"
+            + (f", about {stuck.needed:.2g} more needed" if stuck.needed else "")
+            + f" (limit {MAX_STEPS_BETWEEN_SAMPLES} per sample)",
             hint=(
                 "an explicit method on a stiff model: use lsoda, bdf or radau"
                 if exp.solver in ("rk45", "dop853")

@@ -13,6 +13,7 @@ through pytest-timeout.  ``python tests/every_block.py`` prints the whole outcom
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -165,10 +166,25 @@ def test_lsoda_illegal_input_is_located(tmp_path):
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_a_huge_t_end_runs_or_is_a_located_error(solver, tmp_path, monkeypatch):
-    """t_end = 1e300 s: the stiff solvers reach it; BDF's step stalls against the round-off of
-    t and the explicit ones are held by stability: refused after the step budget (lowered here
-    to keep the test fast), naming the fastest state."""
-    monkeypatch.setattr(solve, "MAX_STEPS_BETWEEN_SAMPLES", 2000)
+    """t_end = 1e300 s: LSODA and Radau reach it; BDF's step stalls at ~1e-4 t against the
+    round-off of t and the explicit ones are held by stability: refused as soon as the steps
+    still needed are 10x the budget, naming the fastest state; the fixed-step ones diverge
+    (h = 1e298 s) and name the block.  The budget is lowered to 1e4 here (BDF's steps there
+    cost ~1 ms); ``..._at_the_default_budget`` (slow) runs BDF with the real one."""
+    monkeypatch.setattr(solve, "MAX_STEPS_BETWEEN_SAMPLES", 10_000)
+    _huge_t_end(solver, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(120)
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_a_huge_t_end_is_refused_in_seconds_at_the_default_budget(tmp_path):
+    t0 = time.perf_counter()
+    _huge_t_end("bdf", tmp_path)
+    assert time.perf_counter() - t0 < 30.0  # 1e5 steps of BDF there would be ~50 s
+
+
+def _huge_t_end(solver, tmp_path):
     try:
         tr = _run_file(tmp_path, _lag(solver, t_end="1e300 s", dt="1e299 s"))
     except SimulationError as err:
@@ -337,3 +353,11 @@ def test_a_block_that_raises_is_named_with_the_time(solver, wire, tmp_path):
     _assert_located(err, "bad")
     assert "raised ValueError: math domain error" in str(err)
     assert 0.005 - 1e-9 <= err.time <= 0.006 + 1e-9
+
+
+def test_a_long_explicit_run_within_the_step_budget_is_not_cut_short(tmp_path):
+    """rk45 on the 5 ms lag over one 100 s sample: ~6000 stability-limited steps, below the
+    budget, so the early estimate (taken after 2000 steps) must let it run."""
+    tr = _run_file(tmp_path, _lag("rk45", t_end="100 s", dt="100 s"))
+    assert tr.t[-1] == 100.0 and abs(tr["lag.y"][-1] - 1.0) < 1e-5
+    assert 2000 < tr.stats["steps"] < solve.MAX_STEPS_BETWEEN_SAMPLES
