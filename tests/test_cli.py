@@ -7,6 +7,7 @@ no traceback; results written with ``-o`` must load back (``Trace.load``) bit fo
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -279,6 +280,75 @@ def test_process_exit_codes_for_good_and_bad(lag_file):
     assert good.returncode == 0 and good.stderr == ""
     bad = _cli("check", str(lag_file), "--set", "lag.tau=0 s")
     assert bad.returncode == 1 and "out of bounds" in bad.stderr
+
+
+# ---- no traceback, whatever happens ----------------------------------------------------------
+def test_an_unexpected_exception_is_one_clean_line(monkeypatch, capsys):
+    import blockflow.cli as cli
+
+    def boom(a):
+        raise TypeError("unexpected")
+
+    monkeypatch.setitem(cli.COMMANDS, "blocks", boom)
+    assert main(["blocks"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: internal error: TypeError: unexpected") and "--debug" in err
+    assert err.count("\n") == 1
+    with pytest.raises(TypeError):
+        main(["--debug", "blocks"])
+
+
+def test_control_characters_from_the_input_are_escaped(tmp_path, capsys):
+    name = tmp_path / "a\x1b[31m\nerror: forged.yaml"
+    assert main(["check", str(name)]) == 1
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\\x1b[31m\\nerror: forged.yaml" in err
+    assert not any(line.startswith("error: forged") for line in err.splitlines())
+    d = tmp_path / "d.yaml"
+    d.write_text(LAG.replace("name: cli_lag", 'name: "x\\e]0;title\\a"'))
+    assert main(["run", str(d)]) == 0
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "\x07" not in out and "x\\x1b]0;title\\x07: t = 0" in out
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("args", [["doc", "BAO011"], ["blocks"], ["run", "{lag}", "-o", "{out}"]])
+def test_a_closed_pipe_ends_quietly(lag_file, tmp_path, args):
+    """``blockflow doc X | head``: the reader goes away; no BrokenPipe message, exit 0, and a
+    run still writes its file."""
+    out = tmp_path / "o.npz"
+    args = [a.format(lag=lag_file, out=out) for a in args]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", WRAPPER.format(tests=str(TESTS)), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    proc.stdout.close()  # before it writes anything: every write hits a closed pipe
+    err = proc.stderr.read()
+    proc.wait(timeout=60)
+    assert err == "" and proc.returncode == 0, err
+    if "-o" in args:
+        assert Trace.load(out).names == blockflow.run(lag_file).names
+
+
+@pytest.mark.timeout(60)
+def test_ctrl_c_during_a_run_exits_130_with_one_line_and_no_output_file(tmp_path):
+    d = tmp_path / "slow.yaml"
+    d.write_text(SLOW)
+    out = tmp_path / "o.csv"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", WRAPPER.format(tests=str(TESTS)), "run", str(d), "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3.0)  # imports, load, compile: the run is under way
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and stderr == "interrupted\n" and stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["slow.yaml"]
 
 
 # ---- hostile command lines -----------------------------------------------------------------------
