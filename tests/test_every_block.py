@@ -213,11 +213,20 @@ def test_a_print_grid_too_large_for_memory_is_refused(solver, tmp_path):
 
 @pytest.mark.parametrize("solver", ["euler", "rk4"])
 def test_a_fixed_step_run_of_too_many_steps_is_refused(solver, tmp_path):
+    """Refused when the file is read (DiagramError, past 1e10 steps) and, before any step list
+    is built, by ``simulate`` (past 1e7) for an Experiment given directly."""
     text = _lag(solver, t_end="1e6 s", dt="1e5 s")
     text = text.replace(f"solver: {solver}}}", f"solver: {solver}, step: 1 us}}")
-    with pytest.raises(SimulationError) as info:
+    with pytest.raises(BlockflowError) as info:
         _run_file(tmp_path, text)
-    assert "experiment.step" in str(info.value) and "1e+12 steps" in str(info.value)
+    assert "issue8_case.yaml" in str(info.value) and "experiment.step" in str(info.value)
+    model = compile_diagram(load_diagram(_write(tmp_path, _lag(solver))))
+    exp = Experiment(t_end=100.0, print_interval=1.0, solver=solver, step=1e-6)
+    with pytest.raises(SimulationError) as info:
+        simulate(model, exp)
+    msg = str(info.value)
+    assert msg.split(": ", 1)[0].endswith("issue8_case.yaml"), msg
+    assert "experiment.step" in msg and "1e+08 steps" in msg, msg
 
 
 @pytest.mark.parametrize("solver", ["bdf", "radau", "rk45", "dop853"])
