@@ -364,6 +364,7 @@ def _check_blocks(d: Diagram, problems: ProblemList) -> None:
             if message.startswith(f"{cls.code}: "):
                 message = message[len(cls.code) + 2 :]
             named = [p.name for p in cls.params if re.search(rf"\b{p.name}\b", message)]
+            named.sort(key=lambda n: n not in inst.param_locs)  # one written in the file first
             vectors = [p.name for p in cls.params if p.kind == "vector"]
             if not named and len(vectors) == 1:
                 named = vectors  # 'every stage must be ...': the block's one program

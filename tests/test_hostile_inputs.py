@@ -298,6 +298,15 @@ def hand_cases() -> list[dict]:
         dict(name="tf0-den0", text=_tf0("den: [0, 1]"), expect="error"),
         dict(name="tf0-improper", text=_tf0("num: [1, 2, 3], den: [1, 1]"), expect="error"),
         dict(name="tf0-empty", text=_tf0("num: [], den: [1, 1]"), expect="error"),
+        dict(name="tf0-den-tiny", text=_tf0("den: [1e-320, 1]"), expect="error"),
+        dict(
+            name="table0-period-tiny",
+            text=table("t.csv").replace(
+                "table: t.csv", "table: t.csv, interp: hold, period: 1e-12 s"
+            ),
+            files={"t.csv": "x,y\n0,0\n1,1\n"},
+            expect="error",
+        ),
         dict(name="ud00-pair", text=_ud00("stages: [[0, 1]]"), expect="error"),
         dict(name="ud00-odd", text=_ud00("stages: [0, 1]"), expect="error"),
         # -- tracebacks today

@@ -24,10 +24,16 @@ def realization(num: tuple, den: tuple) -> tuple[np.ndarray, np.ndarray, float]:
             f"num {list(num)}, den {list(den)}"
         )
     n = len(den) - 1
-    a = np.asarray(den[1:], dtype=float) / den[0]
-    b = np.zeros(n + 1)
-    b[n + 1 - len(num) :] = np.asarray(num, dtype=float) / den[0]
-    c = b[1:] - b[0] * a
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = np.asarray(den[1:], dtype=float) / den[0]
+        b = np.zeros(n + 1)
+        b[n + 1 - len(num) :] = np.asarray(num, dtype=float) / den[0]
+        c = b[1:] - b[0] * a
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(c)) and np.isfinite(b[0])):
+        raise BlockflowError(
+            f"TF0: num and den divided by den[0] = {den[0]:g} overflow; got num {list(num)}, "
+            f"den {list(den)}"
+        )
     a.setflags(write=False)
     c.setflags(write=False)
     return a, c, float(b[0])
