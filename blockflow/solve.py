@@ -381,7 +381,7 @@ def _ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
             if last_is_tb and not (seg.size and seg[-1] == tb):
                 mask[-1] = False
             rec.add(sol.t[mask], sol.y.T[mask])
-        return _final_state(sol, tb, model, exp, y, atol, stats)
+        return _final_state(sol, t, tb, model, exp, y, atol, stats)
 
 
 def _as_arrays(sol, n_states: int) -> None:
@@ -391,15 +391,17 @@ def _as_arrays(sol, n_states: int) -> None:
     sol.y = np.asarray(sol.y, dtype=float).reshape(n_states, sol.t.size)
 
 
-def _final_state(sol, tb, model, exp, y, atol, stats):
+def _final_state(sol, t, tb, model, exp, y, atol, stats):
+    """The state at ``tb`` of a solve from (t, y) whose samples may stop short of it."""
     if sol.t.size and sol.t[-1] == tb:
         return sol.y[:, -1].copy()
-    # t_eval did not include tb: integrate once more without sampling to get the end state
-    t0 = sol.t[-1] if sol.t.size else tb
+    # t_eval did not include tb: integrate on from the last sample (or from the start, when no
+    # sample lay after it: a state event just before a time event) to get the end state
+    t0 = sol.t[-1] if sol.t.size else t
     y0 = sol.y[:, -1] if sol.t.size else y
     if t0 == tb:
         return np.array(y0, dtype=float)
-    end = _solve_ivp(model, exp, t0, tb, y0, atol, stats, np.zeros(0), [])
+    end = _solve_ivp(model, exp, t0, tb, y0, atol, stats, None, [])
     stats.rhs_evaluations += end.nfev
     stats.jacobians += int(end.njev)
     return np.asarray(end.y, dtype=float)[:, -1].copy()
@@ -499,7 +501,8 @@ def _step_size(solver) -> float:
 def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
     """One ``solve_ivp`` call with counted, bounded steps; any failure is a located
     SimulationError."""
-    budget = _Budget(np.append(np.asarray(t_eval, dtype=float), tb))
+    marks = np.asarray(t_eval if t_eval is not None else [], dtype=float)
+    budget = _Budget(np.append(marks, tb))
     method = _counted_method(_BASES[exp.solver], budget)
     try:
         sol = solve_ivp(
@@ -510,7 +513,7 @@ def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
             rtol=exp.rtol,
             atol=atol,
             max_step=exp.max_step,
-            t_eval=t_eval if len(t_eval) else None,
+            t_eval=t_eval,
             events=events or None,
         )
     except _Stuck as stuck:

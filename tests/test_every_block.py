@@ -370,3 +370,34 @@ def test_a_long_explicit_run_within_the_step_budget_is_not_cut_short(tmp_path):
     tr = _run_file(tmp_path, _lag("rk45", t_end="100 s", dt="100 s"))
     assert tr.t[-1] == 100.0 and abs(tr["lag.y"][-1] - 1.0) < 1e-5
     assert 2000 < tr.stats["steps"] < solve.MAX_STEPS_BETWEEN_SAMPLES
+
+
+# ---- a state event just before a time event (found while counting steps) -----------------------
+
+BALL_AND_CLOCK = """\
+blockflow: 1
+blocks:
+  ball: {type: ZZTBALL, params: {h0: 1 m, e: 0.8}}
+  clock: {type: STEP0, params: {t0: 0.46 s}}
+experiment: {t_end: 2 s, print_interval: 0.1 s, rtol: 1e-9, solver: SOLVER}
+"""
+
+
+@pytest.mark.parametrize("solver", ["lsoda", "rk45", "dop853", "bdf", "radau"])
+def test_a_state_event_with_no_sample_before_the_next_time_event_keeps_the_flight(solver, tmp_path):
+    """The first bounce (0.4515 s) falls between the last sample (0.4 s) and an unrelated time
+    event (0.46 s): the flight from the bounce to 0.46 s must be integrated (it was dropped:
+    the next bounces came 8.5 ms late) and only samples and event instants recorded."""
+    tr = _run_file(tmp_path, BALL_AND_CLOCK.replace("SOLVER", solver))
+    g, e = 9.81, 0.8
+    t1 = math.sqrt(2.0 / g)
+    v = g * t1
+    exact = [t1]
+    while True:
+        v *= e
+        if exact[-1] + 2 * v / g > 2.0:
+            break
+        exact.append(exact[-1] + 2 * v / g)
+    extra = np.setdiff1d(tr.t, 0.1 * np.arange(21))
+    np.testing.assert_allclose(np.setdiff1d(extra, [0.46]), exact, rtol=0, atol=1e-7)
+    assert 0.46 in extra and len(extra) == len(exact) + 1  # no solver steps among the samples
