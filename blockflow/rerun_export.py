@@ -11,6 +11,13 @@ Layout of a recording:
   or the views the diagram declares (``views: [{title: ..., variables: [block.var, ...]}]``).
 
 Each signal is sent with one ``send_columns`` call: per-sample logging is ~400x slower.
+
+Determinism: a recording holds no wall clock of ours: the recording id is a digest of the data
+(not the process id), no ``log_time``/``log_tick`` timelines, no recording start time.  Two
+identical runs still give different *bytes*: the SDK stamps every chunk id and row id with a
+TUID (time + random) that the Python API cannot set (rerun-sdk 0.46).  The content read back
+(entities, timelines, values, properties) is identical (``tests/test_outputs.py``).
+The file is written to a temporary name next to the target and renamed when complete.
 ``rerun`` is imported inside the functions only, so that ``import blockflow`` stays light.
 """
 
