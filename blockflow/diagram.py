@@ -52,6 +52,7 @@ _ID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 MAX_BLOCKS = 10_000
 MAX_SAMPLES = 10**8  # (t_end - t_start) / print_interval
 MAX_STEPS = 10**10  # (t_end - t_start) / step or max_step
+MAX_NAME_CHARS = 200
 TRUE_WORDS = ("true", "yes", "on")
 FALSE_WORDS = ("false", "no", "off")
 
@@ -214,6 +215,19 @@ def _text(node: Node | None, key: str, problems: ProblemList) -> str | None:
     if node is None:
         return None
     v = node.value
+    if key == "name" and isinstance(v, str) and v.strip():
+        if "\x00" in v or "\n" in v.strip() or len(v) > MAX_NAME_CHARS:
+            problems.add(
+                "diagram.bad-name",
+                key,
+                "must be one line without NUL characters"
+                + (f", at most {MAX_NAME_CHARS} characters" if len(v) > MAX_NAME_CHARS else ""),
+                location=node.loc,
+                expected="a short name",
+                got=repr(v[:40]),
+            )
+            return None
+        return v
     if isinstance(v, str) and (v.strip() or key == "description"):
         return v
     if isinstance(v, int | float) and not isinstance(v, bool):
@@ -224,7 +238,9 @@ def _text(node: Node | None, key: str, problems: ProblemList) -> str | None:
         "must be text",
         location=node.loc,
         expected="a line of text",
-        got="nothing" if v is None or v == "" else type(v).__name__,
+        got="nothing"
+        if v is None or v == ""
+        else ("a list" if isinstance(v, list) else "a mapping" if isinstance(v, dict) else repr(v)),
     )
     return None
 
@@ -449,7 +465,19 @@ def _experiment(
         )
     for k, v in overrides.items():
         if k.startswith("experiment."):
-            given[k.split(".", 1)[1]] = (v, Location("--set"))
+            key = k.split(".", 1)[1]
+            if key not in EXPERIMENT_KEYS:
+                problems.add(
+                    "experiment.unknown-key",
+                    f"--set {k}",
+                    "unknown experiment setting",
+                    location=Location("--set"),
+                    expected=", ".join(EXPERIMENT_KEYS),
+                    got=key,
+                    hint=suggest(key, EXPERIMENT_KEYS),
+                )
+                continue
+            given[key] = (v, Location("--set"))
     loc = node.loc if node is not None else root_loc
 
     def time(key: str, default: float | None) -> float | None:

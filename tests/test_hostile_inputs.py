@@ -349,7 +349,11 @@ def hand_cases() -> list[dict]:
         dict(name="outputs-int", text=lag() + "outputs: [5]\n", expect="error"),
         dict(name="outputs-nested", text=lag() + "outputs: [[lag.y]]\n", expect="error"),
         dict(name="views-junk", text=lag() + "views: 5\n", expect="any"),
-        dict(name="name-map", text=lag() + "name: {a: 1}\n", expect="any"),
+        dict(name="name-map", text=lag() + "name: {a: 1}\n", expect="error"),
+        dict(name="name-nul", text=lag() + 'name: "a\\0b"\n', expect="error"),
+        dict(name="name-escape", text=lag() + 'name: "\\e[2J"\n', expect="ok"),  # escaped on output
+        dict(name="name-long", text=lag() + "name: " + "n" * 5000 + "\n", expect="error"),
+        dict(name="description-nul", text=lag() + 'description: "a\\0b"\n', expect="any"),
         dict(name="fluid-list", text=lag() + "fluid: [1]\n", expect="error"),
         dict(name="fluid-deg", text=lag() + "fluid: {density: 1 deg}\n", expect="error"),
         dict(name="blocks-list", text=HEAD + "blocks: [a, b]\n" + EXP, expect="error"),
@@ -959,6 +963,13 @@ def test_numbers_are_read_as_yaml_12():
     assert values == [10, 8, 16, 1e-6, "1:30", 1000, "on", "2001-12-14"]
     p = _problem(lag("1:30"))  # once 90 s (YAML 1.1 base 60), now refused
     assert p.code == "param.bad-value" and p.location.line == 4
+
+
+def test_unknown_experiment_override_is_an_error():
+    with pytest.raises(DiagramError) as info:
+        diagram_from_text(lag(), "o.yaml", {"experiment.t_edn": "2 s"})
+    (p,) = info.value.problems
+    assert p.code == "experiment.unknown-key" and "'t_end'" in p.hint
 
 
 def test_global_names_are_ascii_identifiers():
