@@ -67,17 +67,47 @@ def _check_trace(outcome, scenario) -> list[str]:
 def test_block_runs_or_is_refused_with_a_located_error(code, scenario, tmp_path, record_property):
     bad = []
     record = {}
+    adaptive = {}
     for solver in SOLVERS:
         outcome = run_case(code, scenario, solver, tmp_path)
         record[solver] = outcome.status + (f": {outcome.reason}" if outcome.reason else "")
         if outcome.status == "ran":
             bad += [f"{solver}: {p}" for p in _check_trace(outcome, scenario)]
+            if solver not in ("euler", "rk4"):
+                adaptive[solver] = outcome.trace
         else:
             ids = list(yaml.safe_load(outcome.path.read_text())["blocks"])
             problems = located_problems(outcome, outcome.path.name, ids)
             bad += [f"{solver}: refusal {p}: {outcome.message}" for p in problems]
     record_property("outcomes", record)
+    bad += _disagreements(adaptive)
     assert not bad, f"{code} ({scenario.name}):\n  " + "\n  ".join(bad)
+
+
+#: the adaptive solvers at rtol 1e-6 agree to < 5e-4 of each variable's range on every block
+#: but MAS011RT (an undamped 1e7 N/m stop contact: ~5 %); 10 % still catches a lost segment
+#: or a missed event (a late bounce is a difference of the order of the whole range)
+AGREEMENT = 0.1
+
+
+def _disagreements(traces: dict) -> list[str]:
+    """The adaptive solvers' traces against the first one: the same sample times, the same
+    values to ``AGREEMENT`` of each variable's range (an independent check: odeint's LSODA and
+    scipy's four other methods share no integration code)."""
+    if len(traces) < 2:
+        return []
+    (ref_name, ref), *others = traces.items()
+    out = []
+    for name, tr in others:
+        if tr.t.shape != ref.t.shape or np.any(tr.t != ref.t):
+            out.append(f"{name}: sample times differ from {ref_name}'s")
+            continue
+        for var in ref.names:
+            a, b = np.asarray(ref[var]), np.asarray(tr[var])
+            scale = max(np.ptp(a), np.abs(a).max(), 1e-12)
+            if np.abs(a - b).max() > AGREEMENT * scale:
+                out.append(f"{name}: {var} differs from {ref_name}'s by {np.abs(a - b).max():.3g}")
+    return out
 
 
 def test_the_free_tier_runs_every_block_under_the_stiff_solvers(tmp_path):
