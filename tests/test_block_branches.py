@@ -1,10 +1,11 @@
 """Parameter branches of the mechanical blocks that the per-block tests leave unexercised.
 
 Found by mutation testing (mutmut over ``libraries/``, see the issue-8 report): gravity on the
-two-port mass, the coil-geometry stiffness of SD0000A, the lower end stop of the friction masses
-(ideal and elastic), stiction at a stop, smooth friction's tanh law, the start phase chosen by
-``initialize``.  Each test checks a closed form or a hand calculation; the tolerance is about
-10x the measured error, written beside it.
+two-port masses, the coil-geometry stiffness of SD0000A, the lower end stop of the friction masses
+(ideal and elastic), stiction at a stop, smooth friction's tanh law, MAS011RT's damped relative
+stops, SCREW0's assembly offset, axial port, damping and backlash flanks (the friction masses'
+phase logic is in ``test_block_branches_friction.py``).  Each test checks a closed form or a
+hand calculation; the tolerance is about 10x the measured error, written beside it.
 """
 
 from __future__ import annotations
@@ -242,3 +243,117 @@ def test_smooth_friction_is_coulomb_tanh_plus_viscous():
     fast = v > 0.3
     v_exact = (1.0 + 2.0 / 3.0) * np.exp(-3.0 * tr.t[fast]) - 2.0 / 3.0
     np.testing.assert_allclose(v[fast], v_exact, atol=2e-6)  # measured 1.9e-7 (tanh(6) ~ 1)
+
+
+def test_mas001_acceleration_with_a_port_force_and_gravity():
+    """MAS001, m = 2 kg, theta = 10 degree, pushed at its port with F1 = 3 N (compressing the
+    source, so the mass feels -F1): a = -F1/m + g sin(theta), x = a t^2 / 2."""
+    tr = run(
+        "  src: {type: CONS00, params: {k: 3}}\n  push: {type: FORC}\n"
+        "  mass: {type: MAS001, params: {m: 2 kg, theta: 10 deg}}\n",
+        "  - src.out -> push.1\n  - push.2 -> mass.1\n",
+        "  t_end: 0.5 s\n  print_interval: 10 ms\n  rtol: 1e-10\n",
+    )
+    a = -1.5 + G * math.sin(math.radians(10.0))
+    np.testing.assert_allclose(tr["mass.a"], a, rtol=1e-15)  # measured 0
+    np.testing.assert_allclose(tr["mass.x"], 0.5 * a * tr.t**2, rtol=2e-9)  # measured 2e-10
+
+
+# ---- MAS011RT: relative stops with contact damping -------------------------------------------
+
+SPOOL = """\
+  wall: {type: V001}
+  c1: {type: CONS00, params: {k: F1}}
+  s1: {type: FORC}
+  c2: {type: CONS00, params: {k: F2}}
+  s2: {type: FORC}
+  spool: {type: MAS011RT, params: {m: 0.05 kg, ks: 1e4 N/m, cs: 20 N*s/m, xmin: -1 mm,
+          xmax: 1 mm}}
+"""
+SPOOL_WIRES = (
+    "  - wall.1 -> spool.s3\n  - c1.out -> s1.1\n  - s1.2 -> spool.p1\n"
+    "  - c2.out -> s2.1\n  - s2.2 -> spool.p2\n"
+)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_mas011rt_relative_stop_contact_is_a_damped_oscillator(side):
+    """Sleeve fixed, net force F = F2 - F1 = +/-1.5 N on 50 g: free flight to the stop at
+    +/-1 mm, then m pen'' = |F| - ks pen - cs pen' (pen'(0) = the impact speed) while the stop
+    pushes, and rest at pen = |F| / ks with R = F, F3 = -R (closed forms)."""
+    f1, f2 = (0.5, 2.0) if side > 0 else (2.0, 0.5)
+    blocks = SPOOL.replace("F1", str(f1)).replace("F2", str(f2))
+    tr = run(blocks, SPOOL_WIRES, "  t_end: 0.1 s\n  print_interval: 0.02 ms\n  rtol: 1e-11\n")
+    t, x = tr.t, tr["spool.x"]
+    acc = 1.5 / 0.05
+    t_hit = math.sqrt(2 * 1e-3 / acc)
+    free = t < t_hit
+    np.testing.assert_allclose(x[free], side * 0.5 * acc * t[free] ** 2, atol=1e-17)  # 1.1e-18
+    tau = t[~free] - t_hit
+    wd, decay = math.sqrt(1e4 / 0.05 - 200.0**2), 200.0
+    a_c = -1.5 / 1e4
+    b_c = (acc * t_hit + decay * a_c) / wd
+    pen = 1.5 / 1e4 + np.exp(-decay * tau) * (a_c * np.cos(wd * tau) + b_c * np.sin(wd * tau))
+    assert np.all(1e4 * pen + 20.0 * np.gradient(pen, tau) > -1e-6)  # the stop never lets go
+    np.testing.assert_allclose(side * x[~free] - 1e-3, pen, atol=7e-13)  # measured 6.8e-14
+    np.testing.assert_allclose(tr.final("spool.R"), side * 1.5, rtol=1.2e-7)  # 1.2e-8 (decay)
+    np.testing.assert_allclose(tr["spool.F3"], -tr["spool.R"], rtol=1e-15)
+
+
+# ---- SCREW0: assembly offset, axial port, damping, backlash ----------------------------------
+
+SCREW = """\
+  frame: {type: W000}
+  un: {type: CONS00, params: {k: VN}}
+  nut: {type: VELC02, params: {x0: XN0}}
+  ua: {type: CONS00, params: {k: VA}}
+  ax: {type: VELC02}
+  screw: {type: SCREW0, params: PARAMS}
+"""
+SCREW_WIRES = (
+    "  - frame.1 -> screw.screw\n  - un.out -> nut.1\n  - nut.2 -> screw.nut\n"
+    "  - ua.out -> ax.1\n  - ax.2 -> screw.axial\n"
+)
+
+
+def screw_run(vn, xn0, va, params):
+    blocks = (
+        SCREW.replace("VN", repr(vn))
+        .replace("XN0", f"{xn0!r} m")
+        .replace("VA", repr(va))
+        .replace("PARAMS", params)
+    )
+    return run(blocks, SCREW_WIRES, "  t_end: 0.1 s\n  print_interval: 0.1 ms\n  rtol: 1e-10\n")
+
+
+def test_screw0_linear_contact_with_offset_axial_motion_and_damping():
+    """Screw not turning (w = 0), nut at 0.1 mm/s, screw axially at -0.03 mm/s, d0 = 5 um:
+    d = x + xa - d0, F = k d + c (v + va), Fa = F, T = r F (eta = 1).  With bl = 0 the
+    contact pulls (F(0) = -1.5 N), and the damping c (v + va) = 3.5 N makes it push while
+    d < 0 still (0.021 s < t < 0.071 s)."""
+    k, c, d0, vn, va = 1e6, 5e4, 5e-6, 1e-4, -3e-5
+    tr = screw_run(vn, 0.0, va, f"{{k: {k}, c: {c}, d0: {d0} m}}")
+    d = (vn + va) * tr.t - d0
+    f = k * d + c * (vn + va)
+    np.testing.assert_allclose(tr["screw.d"], d, atol=4e-20)  # measured 4.2e-21
+    np.testing.assert_allclose(tr["screw.F"], f, atol=4.5e-14)  # measured 4.4e-15
+    np.testing.assert_allclose(tr["screw.Fa"], f, atol=4.5e-14)
+    np.testing.assert_allclose(tr["screw.T"], 3e-3 / (2 * math.pi) * f, atol=2e-17)  # 2.2e-18
+    assert tr["screw.F"][0] < 0.0
+    assert np.any((tr["screw.F"] > 0.0) & (tr["screw.d"] < 0.0))
+
+
+def test_screw0_backlash_flanks_push_only_with_damping():
+    """bl = 10 um, nut swept from d = -12 um to +12 um at 0.24 mm/s (screw fixed): F = 0 in
+    the gap |d| <= 5 um; beyond, min(0, k (d + bl/2) + c v) on the - flank and
+    max(0, k (d - bl/2) + c v) on the + flank (hand formula)."""
+    k, c, v = 2e6, 3e3, 2.4e-4
+    tr = screw_run(v, -12e-6, 0.0, f"{{k: {k}, c: {c}, bl: 10 um}}")
+    d = -12e-6 + v * tr.t
+    expected = np.where(
+        d > 5e-6,
+        np.maximum(0.0, k * (d - 5e-6) + c * v),
+        np.where(d < -5e-6, np.minimum(0.0, k * (d + 5e-6) + c * v), 0.0),
+    )
+    assert np.any(expected < 0.0) and np.any(expected > 0.0) and np.any(expected == 0.0)
+    np.testing.assert_allclose(tr["screw.F"], expected, atol=2e-13)  # measured 2e-14 N
