@@ -8,10 +8,12 @@ a new block is covered without editing anything here:
 * a candidate closer has one port that fits and no other port that needs something, except
   signal inputs (which get a signal source in turn);
 * ``free`` closing takes the candidate that needs the least (no other input ports, then the
-  fewest states, events and parameters): a zero-force end (F000), a fixed end (V001, W000), a
-  constant pressure (PS000), a pressure sensor that takes no flow (PT000), a CONS00;
-* ``driven`` closing prefers a candidate with one signal input (FORC, XVLC01, TORQC, PS001) and
-  drives it, and every signal input, with a STEP0 at the scenario's step time.
+  fewest states, events and parameters): today a zero-force end (F000), a fixed end (V001,
+  W000), a zero-torque end (RSENANG), a constant pressure (PS000), a pressure sensor that takes
+  no flow (PT000), a CONS00;
+* ``driven`` closing prefers a candidate with one signal input (today FORC, VELC02, TORQC,
+  PS001; W000 and PT000 where the library has no driven one) and drives it, and every signal
+  input, with a STEP0 at the scenario's step time.
 
 Optional ports are left free.  ``python tests/every_block.py`` prints the outcome table (block x
 solver for every scenario); the tests are in ``test_every_block.py``.
