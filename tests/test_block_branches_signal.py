@@ -1,0 +1,158 @@
+"""Parameter branches of the signal blocks the per-block tests leave unexercised (found by
+mutation testing, see ``test_block_branches.py``): TABLE0 in its three modes (zero-order hold
+of the rows, sample-and-hold with a period, linear) and its time events, UD00 cyclic profiles
+started in a later pass.  Answers are written out by hand (piecewise formulas), not taken from
+blockflow; tolerances ~10x the measured error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import blockflow
+from blockflow.registry import registry
+
+ROWS = [(0.0, 1.0), (0.1, 3.0), (0.25, 3.0), (0.4, -2.0)]
+
+
+def run(tmp_path, blocks: str, connections: str, t_end: float, dt: float, extra: str = ""):
+    (tmp_path / "tab.csv").write_text("t,y\n" + "".join(f"{t!r},{y!r}\n" for t, y in ROWS))
+    text = (
+        f"blockflow: 1\nname: sig\nblocks:\n{blocks}\nconnections: {connections}\n"
+        f"experiment: {{t_end: {t_end}, print_interval: {dt}, rtol: 1e-11{extra}}}\n"
+    )
+    d = blockflow.diagram_from_text(text, str(tmp_path / "sig.yaml"))
+    return blockflow.simulate(blockflow.compile_diagram(d))
+
+
+def held(t: float) -> float:
+    """The zero-order hold of ROWS, right-continuous, last value after the table."""
+    value = ROWS[0][1]
+    for ti, yi in ROWS:
+        if t >= ti:
+            value = yi
+    return value
+
+
+def linear(t: float) -> float:
+    """ROWS joined by straight lines: 1 -> 3 over [0, 0.1], 3 until 0.25, 3 -> -2 until 0.4."""
+    if t <= 0.1:
+        return 1.0 + 20.0 * t
+    if t <= 0.25:
+        return 3.0
+    if t <= 0.4:
+        return 3.0 - 5.0 * (t - 0.25) / 0.15
+    return -2.0
+
+
+def test_table0_hold_is_right_continuous_at_every_change(tmp_path):
+    tr = run(tmp_path, "  tab: {type: TABLE0, params: {table: tab.csv}}", "[]", 0.6, 0.01)
+    expected = np.array([held(t) for t in tr.t])
+    np.testing.assert_array_equal(tr["tab.y"], expected)
+    k = int(np.argmin(np.abs(tr.t - 0.1)))
+    assert tr.t[k] == pytest.approx(0.1, abs=1e-15) and tr["tab.y"][k] == 3.0
+    k = int(np.argmin(np.abs(tr.t - 0.4)))
+    assert tr["tab.y"][k] == -2.0 and tr["tab.y"][k - 1] == 3.0
+
+
+def test_table0_sample_and_hold_reads_each_period_in_its_middle(tmp_path):
+    """period 0.15 s: [0, 0.15) holds the value at 0.075 (1), [0.15, 0.3) at 0.225 (3),
+    [0.3, 0.45) at 0.375 (3), [0.45, ...) at 0.525 (-2)."""
+    tr = run(
+        tmp_path,
+        "  tab: {type: TABLE0, params: {table: tab.csv, period: 0.15 s}}",
+        "[]",
+        0.6,
+        0.005,
+    )
+    expected = np.array([held(0.15 * (np.floor(t / 0.15 + 1e-9) + 0.5)) for t in tr.t])
+    np.testing.assert_array_equal(tr["tab.y"], expected)
+    assert set(expected) == {1.0, 3.0, -2.0}
+
+
+def test_table0_linear_interpolation_and_its_integral(tmp_path):
+    """interp linear: the straight lines between rows; integrated by INT0, the area under them
+    (trapezoids, by hand): 0.2 by 0.1 s, 0.65 by 0.25 s, 0.725 by 0.4 s, then -2 per second."""
+    tr = run(
+        tmp_path,
+        "  tab: {type: TABLE0, params: {table: tab.csv, interp: linear}}\n  int: {type: INT0}",
+        "[tab.out -> int.in]",
+        0.6,
+        0.005,
+    )
+    expected = np.array([linear(t) for t in tr.t])
+    np.testing.assert_allclose(tr["tab.y"], expected, rtol=0, atol=9e-15)  # measured 8.9e-16
+
+    def area(t):
+        if t <= 0.1:
+            return t + 10.0 * t * t
+        if t <= 0.25:
+            return 0.2 + 3.0 * (t - 0.1)
+        if t <= 0.4:
+            s = t - 0.25
+            return 0.65 + 3.0 * s - 5.0 / 0.3 * s * s
+        return 0.725 - 2.0 * (t - 0.4)
+
+    np.testing.assert_allclose(
+        tr["int.y"], [area(t) for t in tr.t], rtol=0, atol=2.5e-10
+    )  # 2.3e-11
+
+
+def test_table0_time_events_at_value_and_slope_changes():
+    cls = registry()["TABLE0"]
+    tab = (np.array([t for t, _ in ROWS]), np.array([y for _, y in ROWS]))
+    assert cls.time_events(1.0, tab, 0.0, 0.0) == [0.0, 0.1, 0.4]  # value changes
+    assert cls.time_events(1.0, tab, 1.0, 0.0)[:3] == [0.0, 0.1, 0.25]  # slope changes
+    events = cls.time_events(0.6, tab, 0.0, 0.15)  # every period from the first row
+    np.testing.assert_allclose(events[:5], [0.0, 0.15, 0.3, 0.45, 0.6], atol=1e-15)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="found by this test: in linear mode the slope also changes at the last row (the "
+    "table's last value is held after it), but TABLE0.time_events leaves x[-1] out",
+)
+def test_table0_linear_has_a_time_event_at_the_last_row():
+    cls = registry()["TABLE0"]
+    tab = (np.array([t for t, _ in ROWS]), np.array([y for _, y in ROWS]))
+    assert 0.4 in cls.time_events(1.0, tab, 1.0, 0.0)
+
+
+# ---- UD00: cyclic profiles started later ------------------------------------------------------
+
+
+def cyclic(t: float, t0: float, stages) -> float:
+    period = sum(d for _, _, d in stages)
+    if t < t0:
+        return 0.0
+    s = (t - t0) % period
+    for a, b, d in stages:
+        if s < d:
+            return a + (b - a) * s / d
+        s -= d
+    raise AssertionError
+
+
+@pytest.mark.parametrize("t_start", [0.0, 2.05])
+def test_ud00_cyclic_profile_started_in_a_later_pass(tmp_path, t_start):
+    """stages 0 -> 1 over 0.3 s then 5 -> 7 over 0.5 s (period 0.8 s < 1 s), t0 = 0.1 s,
+    cyclic; started at 0 or at 2.05 s (the third pass): y = the stage's line at (t - t0) mod P
+    (hand formula), exactly the stage's start value at each boundary."""
+    stages = [(0.0, 1.0, 0.3), (5.0, 7.0, 0.5)]
+    tr = run(
+        tmp_path,
+        "  ud: {type: UD00, params: {t0: 0.1 s, cyclic: true, "
+        "stages: [[0, 1, 0.3 s], [5, 7, 0.5 s]]}}",
+        "[]",
+        4.0,
+        0.01,
+        extra=f", t_start: {t_start}",
+    )
+    assert tr.t[0] == t_start
+    expected = np.array([cyclic(t, 0.1, stages) for t in tr.t])
+    near = np.array([min(abs(((t - 0.1) % 0.8) - b) for b in (0.0, 0.3, 0.8)) < 1e-9 for t in tr.t])
+    np.testing.assert_allclose(tr["ud.y"][~near], expected[~near], rtol=0, atol=9e-15)  # 8.9e-16
+    for b, value in ((0.1 + 0.8 * 3, 0.0), (0.1 + 0.8 * 3 + 0.3, 5.0)):
+        k = int(np.argmin(np.abs(tr.t - b)))
+        assert tr.t[k] == pytest.approx(b, abs=1e-12) and tr["ud.y"][k] == value
