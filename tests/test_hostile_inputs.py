@@ -646,7 +646,7 @@ def run_corpus(cases: list[dict], watchdog: float = 30.0) -> list[dict]:
                 stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE,
                 text=True,
-                cwd=ROOT,
+                cwd=tmp,  # not the repository: PYTHONPATH may point at another blockflow
             )
             import selectors
 
