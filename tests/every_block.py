@@ -140,6 +140,7 @@ class Scenario:
     t_step: float | None  # STEP0 time (None: no step)
     print_interval: float
     what: str
+    t_start: float = 0.0
 
 
 SCENARIOS = (
@@ -148,6 +149,7 @@ SCENARIOS = (
     Scenario("step_between", True, 4.5e-3, 1e-3, "STEP0 at 4.5 ms, between two samples"),
     Scenario("step_at_end", True, T_END, 1e-3, "STEP0 exactly at t_end"),
     Scenario("long_print", True, 2.5e-3, 1.0, "print interval 1 s > the 10 ms run"),
+    Scenario("late_start", True, 1e-3, 1e-3, "t_start 2.5 ms, the STEP0 before it", 2.5e-3),
 )
 
 
@@ -209,6 +211,7 @@ def diagram_text(code: str, scenario: Scenario, solver: str, base: Path) -> str:
         "blocks": blocks,
         "connections": connections,
         "experiment": {
+            "t_start": scenario.t_start,
             "t_end": T_END,
             "print_interval": scenario.print_interval,
             "solver": solver,

@@ -39,19 +39,27 @@ def _check_trace(outcome, scenario) -> list[str]:
     tr = outcome.trace
     out = []
     t = np.asarray(tr.t)
-    if t.size < 2 or t[0] != 0.0 or t[-1] != T_END:
-        out.append(f"times {t[:3]} .. {t[-3:]}: expected 0 .. {T_END} exactly")
+    t0 = scenario.t_start
+    if t.size < 2 or t[0] != t0 or t[-1] != T_END:
+        out.append(f"times {t[:3]} .. {t[-3:]}: expected {t0} .. {T_END} exactly")
     if np.any(np.diff(t) <= 0):
         out.append("sample times not strictly increasing")
     dt = scenario.print_interval
-    grid = dt * np.arange(int(round(T_END / dt)) + 1) if dt <= T_END else np.array([0.0])
+    span = T_END - t0
+    grid = t0 + dt * np.arange(int(round(span / dt)) + 1) if dt <= span else np.array([t0])
     grid = np.append(grid[grid < T_END - 1e-12], T_END)
     missing = [g for g in grid if not np.any(np.abs(t - g) <= 1e-12)]
     if missing:
         out.append(f"print samples missing: {missing[:5]}")
-    if scenario.t_step is not None and scenario.t_step < T_END:
+    if scenario.t_step is not None and t0 <= scenario.t_step < T_END:
         if not np.any(t == scenario.t_step):
             out.append(f"no sample at the event t = {scenario.t_step}")
+    if scenario.t_step is not None and scenario.t_step < t0:
+        # a step before the start is applied at t_start: the sources start after it
+        blocks = yaml.safe_load(outcome.path.read_text())["blocks"]
+        for bid, b in blocks.items():
+            if bid != "ut" and b["type"] == "STEP0" and not np.all(tr[f"{bid}.out"] == 1.0):
+                out.append(f"{bid} (STEP0 at {scenario.t_step} s) is not 1 from t_start on")
     for name in tr.names:
         v = np.asarray(tr[name], dtype=float)
         if v.shape[0] != t.size:
