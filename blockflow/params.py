@@ -474,6 +474,9 @@ def resolve_fluid(
             continue
         try:
             out[name] = parse_si(vnode.value, unit, globals_)
+            if not out[name] > 0:
+                del out[name]
+                raise UnitProblem("must be positive", f"> 0 {unit}", f"{vnode.value!r}")
         except UnitProblem as exc:
             if follows_failed(vnode.value, problems):
                 continue

@@ -356,6 +356,8 @@ def hand_cases() -> list[dict]:
         dict(name="description-nul", text=lag() + 'description: "a\\0b"\n', expect="any"),
         dict(name="fluid-list", text=lag() + "fluid: [1]\n", expect="error"),
         dict(name="fluid-deg", text=lag() + "fluid: {density: 1 deg}\n", expect="error"),
+        dict(name="fluid-negative", text=lag() + "fluid: {density: -850 kg/m^3}\n", expect="error"),
+        dict(name="fluid-zero", text=lag() + "fluid: {bulk_modulus: 0}\n", expect="error"),
         dict(name="blocks-list", text=HEAD + "blocks: [a, b]\n" + EXP, expect="error"),
         dict(name="type-list", text=lag().replace("type: LAG1", "type: [LAG1]"), expect="error"),
         dict(
