@@ -186,32 +186,40 @@ def _check_expansion(root: yaml.Node, loader: _Loader, file: str) -> None:
     depth: dict[int, int] = {}
     busy: set[int] = set()
 
-    def walk(node: yaml.Node) -> None:
-        key = id(node)
-        if key in size:
-            return
-        if key in busy:
-            raise _Refused(
-                Problem(
-                    "yaml.recursive-alias",
-                    "YAML",
-                    "an alias refers to a value that contains it",
-                    _loc(file, node.start_mark),
-                    hint="a diagram value cannot contain itself",
-                )
-            )
-        busy.add(key)
-        children: list[yaml.Node] = []
+    def children(node: yaml.Node) -> list[yaml.Node]:
         if isinstance(node, yaml.MappingNode):
-            for k, v in node.value:
-                children += [k, v]
-        elif isinstance(node, yaml.SequenceNode):
-            children = list(node.value)
-        for c in children:
-            walk(c)
-        busy.discard(key)
-        size[key] = 1 + sum(size[id(c)] for c in children)
-        depth[key] = 1 + max((depth[id(c)] for c in children), default=0)
+            return [c for pair in node.value for c in pair]
+        if isinstance(node, yaml.SequenceNode):
+            return list(node.value)
+        return []
+
+    def walk(root: yaml.Node) -> None:
+        """Post-order over the node graph, iteratively (aliases make it deeper than written)."""
+        stack = [(root, False)]
+        while stack:
+            node, done = stack.pop()
+            key = id(node)
+            if done:
+                busy.discard(key)
+                kids = children(node)
+                size[key] = 1 + sum(size[id(c)] for c in kids)
+                depth[key] = 1 + max((depth[id(c)] for c in kids), default=0)
+                continue
+            if key in size:
+                continue
+            if key in busy:
+                raise _Refused(
+                    Problem(
+                        "yaml.recursive-alias",
+                        "YAML",
+                        "an alias refers to a value that contains it",
+                        _loc(file, node.start_mark),
+                        hint="a diagram value cannot contain itself",
+                    )
+                )
+            busy.add(key)
+            stack.append((node, True))
+            stack.extend((c, False) for c in children(node) if id(c) not in size)
 
     if not loader.aliases:
         return
