@@ -125,7 +125,12 @@ def _build(node: ast.AST, depth: int = 0) -> Fn:
         and isinstance(node.value, int | float)
         and not isinstance(node.value, bool)
     ):
-        c = float(node.value)
+        try:
+            c = float(node.value)
+        except OverflowError:
+            c = math.inf
+        if not math.isfinite(c):
+            raise ExpressionError("a number in the expression is too large for a float")
         return lambda t, u: c
     if isinstance(node, ast.Name):
         if node.id == "t":

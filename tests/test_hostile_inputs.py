@@ -150,6 +150,8 @@ def hand_cases() -> list[dict]:
         dict(name="fx-long", text=fx("+".join(["u"] * 30000)), expect="any"),
         dict(name="fx-parens", text=fx("(" * 300 + "u" + ")" * 300), expect="any"),
         dict(name="fx-pow-tower", text=fx("9**9**9**9"), expect="any"),
+        dict(name="fx-big-int", text=fx("1" * 500 + " * u"), expect="error"),
+        dict(name="fx-inf", text=fx("1e999 * u"), expect="error"),
         dict(name="gain-chain-3000", text=chain(3000, "GA00"), expect="ok"),
         dict(name="constants-3000", text=constants(3000), expect="ok"),
         dict(name="long-key", text=lag() + "x" * 100_000 + ": 1\n", expect="error"),
