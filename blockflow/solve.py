@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, odeint, solve_ivp
+from scipy.integrate import BDF, DOP853, LSODA, RK45, ODEintWarning, Radau, odeint, solve_ivp
 
 from .diagram import Experiment
 from .errors import BlockflowError, SimulationError
@@ -276,18 +277,22 @@ def _odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
     ts = np.concatenate(([ta], inner, [tb]))
     hmax = 0.0 if math.isinf(exp.max_step) else exp.max_step
     try:
-        ys, info = odeint(
-            model.rhs,
-            y,
-            ts,
-            rtol=exp.rtol,
-            atol=atol,
-            tcrit=[tb],
-            hmax=hmax,
-            mxstep=ODEINT_MXSTEP,
-            full_output=True,
-            tfirst=True,
-        )
+        with warnings.catch_warnings():
+            # a failure is raised below, located; odeint's own warning only says to use
+            # full_output (which this call does)
+            warnings.simplefilter("ignore", ODEintWarning)
+            ys, info = odeint(
+                model.rhs,
+                y,
+                ts,
+                rtol=exp.rtol,
+                atol=atol,
+                tcrit=[tb],
+                hmax=hmax,
+                mxstep=ODEINT_MXSTEP,
+                full_output=True,
+                tfirst=True,
+            )
     except SimulationError:
         raise
     except Exception as exc:  # a block raised inside the integration
