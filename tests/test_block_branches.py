@@ -6,6 +6,16 @@ two-port masses, the coil-geometry stiffness of SD0000A, the lower end stop of t
 stops, SCREW0's assembly offset, axial port, damping and backlash flanks (the friction masses'
 phase logic is in ``test_block_branches_friction.py``).  Each test checks a closed form or a
 hand calculation; the tolerance is about 10x the measured error, written beside it.
+
+The mutation run (mutmut 3.x, one worker) needs a copy in which ``libraries/`` sits where it is
+imported from (``blockflow.libraries``), so that mutmut's module names match::
+
+    git archive HEAD | tar -x -C /tmp/mut && cd /tmp/mut && mv libraries blockflow/libraries
+    # pyproject.toml of the copy: package-dir = { "blockflow" = "blockflow" }, and
+    # [tool.mutmut] source_paths = ["blockflow/"], only_mutate = ["blockflow/libraries/*"],
+    #   pytest_add_cli_args_test_selection = [the block test files], also_copy = ["conftest.py",
+    #   "tests/", "diagrams/"], pytest_add_cli_args = ["-p", "no:timeout", "-q"]
+    mutmut run --max-children 1 && mutmut results --all true
 """
 
 from __future__ import annotations
