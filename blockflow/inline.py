@@ -17,6 +17,7 @@ import copy
 import functools
 import inspect
 import math
+import re
 import textwrap
 import types
 from dataclasses import dataclass
@@ -95,9 +96,15 @@ class _Substitute(ast.NodeTransformer):
 
 def expand(t: Template, k: int, args: list[str], namespace: dict[str, Any], module: str) -> str:
     """Source of returned expression ``k`` with ``args`` (source strings, in argument order)
-    substituted; free names become literals (numbers) or entries of ``namespace``."""
-    arg_nodes = {
-        name: ast.parse(src, mode="eval").body for name, src in zip(t.args, args, strict=True)
+    substituted; free names become literals (numbers) or entries of ``namespace``.
+
+    The arguments are not parsed: each becomes a placeholder name in the template, replaced by
+    the parenthesised argument text after unparsing.  A parenthesised operand is exactly what
+    substituting its tree would give (the same operations in the same order), and an argument
+    that sums thousands of drivers costs no recursion here."""
+    holders = [f"_bf_arg{n}_" for n in range(len(args))]
+    arg_nodes: dict[str, ast.expr] = {
+        name: ast.Name(h, ast.Load()) for name, h in zip(t.args, holders, strict=True)
     }
     names: dict[str, ast.expr] = {}
     for name, value in t.free:
@@ -112,4 +119,8 @@ def expand(t: Template, k: int, args: list[str], namespace: dict[str, Any], modu
         else:
             names[name] = ast.parse(repr(value), mode="eval").body
     tree = _Substitute(arg_nodes, names).visit(copy.deepcopy(t.returns[k]))
-    return ast.unparse(ast.fix_missing_locations(tree))
+    text = ast.unparse(ast.fix_missing_locations(tree))
+    return _PLACEHOLDER.sub(lambda m: f"({args[int(m[1])]})", text)
+
+
+_PLACEHOLDER = re.compile(r"\b_bf_arg(\d+)_\b")
