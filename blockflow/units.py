@@ -155,7 +155,14 @@ def _parse(ureg: pint.UnitRegistry, text: str, values: dict[str, pint.Quantity])
     text = string_preprocessor(text)
 
     def token(tok: Any) -> Any:
-        value = ureg._eval_token(tok, **values)
+        name = tok.string
+        if (
+            tok.type == tokenize.NAME
+            and name in values
+            and name.lower() not in ("dimensionless", "inf", "infinity", "nan")
+        ):
+            return ureg.Quantity(values[name])  # never as keywords: a global named 'token'
+        value = ureg._eval_token(tok)
         if isinstance(value, int) and not isinstance(value, bool):
             return float(value)  # OverflowError for an integer beyond the float range
         return value

@@ -976,6 +976,12 @@ def test_unknown_experiment_override_is_an_error():
     assert p.code == "experiment.unknown-key" and "'t_end'" in p.hint
 
 
+@pytest.mark.parametrize("name", ["token", "case_sensitive", "values", "self"])
+def test_globals_named_like_parser_arguments_work(name):
+    d = diagram_from_text(lag(f"2 * {name}", params=f"{name}: 5 ms"), "g.yaml")
+    assert d.instances["lag"].params["tau"] == 0.01
+
+
 def test_global_names_are_ascii_identifiers():
     p = _problem(lag("5 ms", params="t\u0430u: 5 ms"))  # a Cyrillic 'a'
     assert p.code == "globals.bad-name" and p.location.line == 2
