@@ -396,6 +396,8 @@ SWEEPS = {
     + "}\n",
     "list.sweep.yaml": "sweep: [1, 2]\n",
     "zip_uneven.sweep.yaml": "sweep: {mode: zip, values: {tau: [5 ms], k: [1, 2]}}\n",
+    # a label with a terminal escape and a value that fails: the report must escape it
+    "ctrl.sweep.yaml": 'sweep:\n  sets: {"\\e[2Jx": {tau: -5 ms}}\n',
 }
 
 
@@ -413,6 +415,7 @@ def attack_workspace(root: Path) -> Path:
     (root / "link.csv").symlink_to(root / "slow.yaml")
     os.link(root / "slow.yaml", root / "hard.npz")
     os.link(root / "road.csv", root / "road_link.csv")
+    os.mkfifo(root / "fifo.yaml")  # reading it would block forever
     return root
 
 
@@ -519,6 +522,20 @@ ATTACKS: list[tuple[str, list[str]]] = [
     ("view-missing", ["view", "{d}/nope.rrd"]),
     ("view-screenshot-onto-recording", ["view", "{d}/lag.yaml", "--screenshot", "{d}/lag.yaml"]),
     ("view-screenshot-wrong-suffix", ["view", "{d}/lag.yaml", "--screenshot", "{d}/x.jpg"]),
+    ("diagram-is-a-fifo", ["run", "{d}/fifo.yaml"]),
+    ("diagram-empty-name", ["check", ""]),
+    ("max-values-negative", ["run", "{d}/slow.yaml", "--max-values", "-1"]),
+    ("max-values-nan", ["run", "{d}/slow.yaml", "--max-values", "nan"]),
+    (
+        "max-runs-zero",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/ok.sweep.yaml", "--max-runs", "0"],
+    ),
+    ("set-name-control-chars", ["check", "{d}/lag.yaml", "--set", "\x1b[2J=1"]),
+    (
+        "sweep-label-control-chars",
+        ["sweep", "{d}/lag.yaml", "--sweep-file", "{d}/ctrl.sweep.yaml", "--out", "{d}/o3"],
+    ),
+    ("view-screenshot-of-a-folder", ["view", "{d}/dir.rrd", "--screenshot", "{d}/x.png"]),
     ("usage-no-command", []),
     ("usage-jobs-not-a-number", ["sweep", "{d}/lag.yaml", "--jobs", "abc"]),
 ]
