@@ -22,6 +22,7 @@ from .units import (
     DIMENSIONLESS,
     FUNCTION_NAMES,
     MAX_EXPRESSION_CHARS,
+    TEMP_PREFIX,
     UnitProblem,
     parse_si,
     quantity,
@@ -63,7 +64,7 @@ def resolve_globals(
             )
         else:
             for name, vnode in node.value.items():
-                if not _ASCII_NAME.fullmatch(name):
+                if not _ASCII_NAME.fullmatch(name) or name.startswith(TEMP_PREFIX):
                     problems.add(
                         "globals.bad-name",
                         f"global {name!r}",

@@ -50,6 +50,7 @@ def is_signal_unit(unit: str) -> bool:
 
 
 FUNCTION_NAMES = frozenset({"max", "min", "sqrt", "abs"})
+TEMP_PREFIX = "__bf"  # names of function results inside an expression; no global may start so
 _FUNCTION_NAME = re.compile(r"\b(max|min|sqrt|abs)\s*\(")
 
 
@@ -95,7 +96,7 @@ def _functions(text: str, values: dict[str, pint.Quantity]) -> tuple[str, dict[s
                 result = abs(args[0])
         except pint.DimensionalityError as exc:
             raise UnitProblem(f"{fn}() of values with different dimensions: {exc}") from None
-        name = f"_f{len(values)}_"
+        name = f"{TEMP_PREFIX}{len(values)}__"
         values[name] = result
         text = text[: m.start()] + name + text[end:]
     return text, values
