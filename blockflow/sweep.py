@@ -382,11 +382,14 @@ def execute_sweep(
                 except Exception as exc:  # noqa: BLE001 - a worker died (killed, out of memory)
                     result = f"the worker process failed: {type(exc).__name__}: {exc}"
                 done(futures[fut], result)
-    except KeyboardInterrupt:
-        out.interrupted = True
+    except BaseException as exc:  # Ctrl-C, or writing a result failed: the workers stop now
         _stop(pool)
-    finally:
-        pool.shutdown(wait=not out.interrupted, cancel_futures=True)
+        pool.shutdown(wait=False, cancel_futures=True)
+        if not isinstance(exc, KeyboardInterrupt):
+            raise
+        out.interrupted = True
+    else:
+        pool.shutdown(wait=True)
     return out
 
 

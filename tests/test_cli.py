@@ -282,6 +282,35 @@ def test_process_exit_codes_for_good_and_bad(lag_file):
     assert bad.returncode == 1 and "out of bounds" in bad.stderr
 
 
+# ---- what --show and views are checked against before the run --------------------------------
+DIAGRAMS = sorted(
+    p for p in (TESTS.parent / "diagrams").rglob("*.yaml") if not p.name.endswith(".sweep.yaml")
+)
+VECTOR = """\
+blockflow: 1
+blocks:
+  src: {type: CONS00, params: {k: 1}}
+  bank: {type: ZZTVEC, params: {n: 3}}
+connections:
+  - src.out -> bank.in
+experiment: {t_end: 3 ms, print_interval: 1 ms}
+outputs: [bank.x, bank.u, bank.y]
+"""
+
+
+@pytest.mark.parametrize("path", [*DIAGRAMS, "vector"], ids=lambda p: getattr(p, "name", p))
+def test_names_known_before_the_run_are_the_trace_names(path, tmp_path):
+    from blockflow.cli import expected_names
+
+    if path == "vector":
+        path = tmp_path / "vector.yaml"
+        path.write_text(VECTOR)
+    d = blockflow.load_diagram(path)
+    names = expected_names(blockflow.compile_diagram(d))
+    d.experiment.t_end = d.experiment.t_start + 3 * d.experiment.print_interval  # a short run
+    assert names == blockflow.simulate(blockflow.compile_diagram(d)).names
+
+
 # ---- no traceback, whatever happens ----------------------------------------------------------
 def test_an_unexpected_exception_is_one_clean_line(monkeypatch, capsys):
     import blockflow.cli as cli

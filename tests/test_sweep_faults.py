@@ -307,3 +307,22 @@ def test_ctrl_c_stops_the_workers_and_keeps_finished_runs(tmp_path, to):
     rows = _summary(out / "summary.csv")
     assert [rows[k]["status"] for k in ("q1", "q2")] == ["ok", "ok"]
     assert {rows[k]["status"] for k in ("s1", "s2", "s3")} == {"not run (interrupted)"}
+
+
+@pytest.mark.timeout(120)
+def test_a_failure_in_the_parent_stops_the_workers_at_once(tmp_path):
+    """Writing a finished run fails (disk full, say): the error comes out in seconds, not after
+    the runs still in the workers (minutes)."""
+    from blockflow.sweep import execute_sweep
+
+    d = tmp_path / "slow.yaml"
+    d.write_text(SLOW)
+    specs = sweep_specs(load_yaml(SLOW_SETS, "s.yaml").get("sweep"), "s.yaml")
+
+    def disk_full(k, spec, result):
+        raise OSError(28, "No space left on device")
+
+    t0 = time.monotonic()
+    with pytest.raises(OSError, match="No space left"):
+        execute_sweep(d, specs, jobs=2, on_result=disk_full)
+    assert time.monotonic() - t0 < 30
