@@ -553,6 +553,47 @@ def mutation_cases(per_diagram: int, seed: int = 8) -> list[dict]:
     return out
 
 
+_TYPE = re.compile(r"type:\s*([A-Z][A-Z0-9]*)")
+_PARAM = re.compile(r"(?<=[{,] )([a-z_][a-z0-9_]*): ")
+
+
+def retype_cases(per_diagram: int, seed: int = 9) -> list[dict]:
+    """Blocks given another library type, and parameters given another block's names: every
+    block class meets foreign parameters and connections (its own checks, events, sizes)."""
+    from blockflow.registry import registry
+
+    codes = sorted(registry())
+    rng = random.Random(seed)
+    out = []
+    for path in DIAGRAMS:
+        text = path.read_text()
+        spots = list(_TYPE.finditer(text))
+        params = sorted({m[1] for m in _PARAM.finditer(text)})
+        for k in range(per_diagram):
+            if not spots:
+                break
+            m = rng.choice(spots)
+            if rng.random() < 0.7:
+                code = rng.choice(codes)
+                mutated = text[: m.start(1)] + code + text[m.end(1) :]
+                what = f"{m[1]} -> {code}"
+            else:
+                line_start = text.rfind("\n", 0, m.start()) + 1
+                line_end = text.find("\n", m.end())
+                line = text[line_start:line_end]
+                names = [p.group(1) for p in _PARAM.finditer(line)]
+                if not names or not params:
+                    continue
+                old, new = rng.choice(names), rng.choice(params)
+                mutated = (
+                    text[:line_start] + line.replace(f"{old}: ", f"{new}: ", 1) + text[line_end:]
+                )
+                what = f"param {old} -> {new}"
+            rel = path.relative_to(ROOT)
+            out.append(dict(name=f"{rel}#retype{k}: {what}", text=mutated, origin=str(path)))
+    return out
+
+
 # ---- the child: load + compile each case, classify ------------------------------------------
 
 
@@ -725,6 +766,11 @@ def test_hand_written_hostile_corpus():
 @pytest.mark.timeout(240)
 def test_mutated_diagrams_corpus():
     _check(mutation_cases(per_diagram=20))
+
+
+@pytest.mark.timeout(240)
+def test_retyped_diagrams_corpus():
+    _check(retype_cases(per_diagram=8))
 
 
 @pytest.mark.slow
