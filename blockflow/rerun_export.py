@@ -452,18 +452,26 @@ def export_run(
     live = spawn and has_display()
     if spawn and not live:
         rrd = rrd or default_rrd(diagram)
-        print(
+        _print(
             f"no display (DISPLAY and WAYLAND_DISPLAY are unset): not opening the viewer; "
             f"saving the recording to {rrd} instead"
         )
     out = write_recording([(None, trace)], rrd, views, name=trace.name, spawn=live)
     if out is not None:
-        print(f"wrote {out} ({len(trace.names)} signals, {_size(out)})")
+        _print(f"wrote {out} ({len(trace.names)} signals, {_size(out)})")
         if spawn and not live:
-            print(_how_to_open(out, f"blockflow view {out}  (or: rerun {out})"))
+            _print(_how_to_open(out, f"blockflow view {out}  (or: rerun {out})"))
     if live:
-        print("sent the recording to the Rerun viewer")
+        _print("sent the recording to the Rerun viewer")
     return out
+
+
+def _print(*parts: Any, file=None) -> None:
+    """print() with control characters escaped (paths come from the command line) that
+    survives a closed pipe."""
+    from .cli import escape, say
+
+    say(*(escape(str(p), keep_newlines=True) for p in parts), file=file)
 
 
 def _size(path: Path) -> str:
@@ -487,10 +495,10 @@ def view_file(path: str | Path, serve_web: bool = False) -> int:
         raise BlockflowError(f"{path}: no such recording")
     cmd = [sys.executable, "-m", "rerun", str(path)]
     if serve_web:
-        print(f"serving the web viewer for {path} (Ctrl+C to stop)")
+        _print(f"serving the web viewer for {path} (Ctrl+C to stop)")
         return subprocess.call(cmd + ["--serve-web"])
     if not has_display():
-        print(
+        _print(
             "no display (DISPLAY and WAYLAND_DISPLAY are unset): cannot open the viewer here\n"
             + _how_to_open(path, f"rerun {path}"),
             file=sys.stderr,
