@@ -115,7 +115,10 @@ def _construct_int(loader: SafeConstructor, node: yaml.ScalarNode) -> int:
 
 try:  # libyaml's scanner and parser (5x faster); the composer stays PyYAML's, with the limits
     from yaml.cyaml import CParser as _Parser
+
+    _BYTE_OFFSETS = True  # libyaml reports a reader error's position in bytes of UTF-8
 except ImportError:  # pragma: no cover - PyYAML without libyaml
+    _BYTE_OFFSETS = False
     from yaml.parser import Parser as _Parser
     from yaml.reader import Reader as _Reader
     from yaml.scanner import Scanner as _Scanner
@@ -389,7 +392,10 @@ def load_yaml(text: str, file: str = "<string>") -> Node:
     except _Refused as exc:
         raise DiagramError([exc.problem]) from None
     except yaml.reader.ReaderError as exc:
-        loc = _position(text, exc.position, file)
+        index = exc.position
+        if _BYTE_OFFSETS:
+            index = len(text.encode("utf-8")[:index].decode("utf-8", "ignore"))
+        loc = _position(text, index, file)
         what = (
             f"control character {_char(chr(exc.character))}"
             if isinstance(exc.character, int)

@@ -855,6 +855,14 @@ def test_special_files_are_not_read(tmp_path):
         assert "regular file" in str(info.value) or "directory" in str(info.value)
 
 
+@pytest.mark.parametrize(
+    "before", ["abcde", "\u00e9\u00e9\u00e9\u00e9\u00e9", "\u6f22\u5b57ab\u00e9"]
+)
+def test_control_character_is_located_after_non_ascii_text(before):
+    p = _problem(f"blockflow: 1\nname: {before} \x07\n")
+    assert p.code == "yaml.bad-character" and (p.location.line, p.location.column) == (2, 13)
+
+
 def test_python_tags_are_refused_where_written():
     text = lag("!!python/object/apply:os.system ['echo hi']")
     p = _problem(text)
