@@ -250,8 +250,18 @@ def load_table(node: Node, base_dir: Path) -> tuple[np.ndarray, np.ndarray]:
             )
     try:
         data = np.array([[row[cols[0]], row[cols[1]]] for row in rows[1:]], dtype=float)
-    except ValueError as exc:
-        raise UnitProblem(f"table file {path} has non-numeric rows: {exc}") from None
+    except ValueError:
+        for n, row in enumerate(rows[1:], start=2):
+            for c in cols:
+                try:
+                    float(row[c])
+                except ValueError:
+                    raise UnitProblem(
+                        f"table file {path} line {n} column {c + 1}: not a number",
+                        "numbers in SI",
+                        repr(row[c][:40]),
+                    ) from None
+        raise UnitProblem(f"table file {path} has non-numeric rows") from None
     if not np.all(np.isfinite(data)):
         n = int(np.argmax(~np.all(np.isfinite(data), axis=1))) + 2
         raise UnitProblem(f"table file {path} line {n}: value is not finite")

@@ -990,6 +990,7 @@ def test_tf0_ud00_errors_are_located(text, named):
         ("x\n0\n1\n", "1 column"),
         (b"\x00\xff", "not a text file"),
         ("x,y\n0,1\n1\n", "line 3 has 1 fields"),
+        ("x,y\n0,1\n1,abc\n", "line 3 column 2: not a number"),
     ],
 )
 def test_bad_table_files_are_located(tmp_path, content, message):
