@@ -204,6 +204,8 @@ def check_output(
     text = str(path)
     if not text.strip():
         raise BlockflowError(f"{option}: empty file name; expected a {want} file")
+    if "\0" in text:
+        raise BlockflowError(f"{option} {text!r}: a file name cannot hold a NUL character")
     out = Path(text)
     if out.suffix not in suffixes:
         raise BlockflowError(

@@ -352,3 +352,19 @@ def test_screenshot_onto_its_own_recording_by_link_is_refused(fake_viewer, tmp_p
     assert main(["view", str(rrd), "--screenshot", str(tmp_path / "x.png")]) == 1
     assert "is an input of this run" in capsys.readouterr().err
     assert rrd.read_bytes() == b"recording"
+
+
+@pytest.mark.parametrize(
+    ("name", "text"),
+    [
+        ("a\0b.npz", "cannot hold a NUL character"),
+        ("   ", "empty file name"),
+        (".npz", "unknown format '(no suffix)'"),  # a hidden file called '.npz' has no suffix
+        ("x.NPZ", "unknown format '.NPZ'"),
+    ],
+)
+def test_odd_output_names_are_refused(tmp_path, name, text):
+    from blockflow.trace import check_output
+
+    with pytest.raises(BlockflowError, match=text.replace("(", r"\(").replace(")", r"\)")):
+        check_output(str(tmp_path / name) if name.strip() else name, (".npz", ".csv"))
