@@ -51,16 +51,17 @@ def run(blocks: str, connections: str, experiment: str, overrides=None) -> block
 
 @pytest.mark.parametrize("theta_deg", [20.0, -35.0])
 def test_mas002_on_an_incline_accelerates_by_g_sin_theta_plus_the_port_forces(theta_deg):
-    """Free at port 1, pushed at port 2 with F2 = 1.5 N: a = F2/m + g sin(theta), from rest:
-    x = a t^2 / 2, v = a t; port 2 carries -v, -x."""
+    """Pushed at port 2 with F2 = 1.5 N and at port 1 with F1 = 0.6 N:
+    a = (F2 - F1)/m + g sin(theta), from rest: x = a t^2 / 2, v = a t; port 2 carries -v, -x."""
     tr = run(
         "  push: {type: FORC}\n  src: {type: CONS00, params: {k: 1.5}}\n"
-        "  free: {type: F000}\n"
+        "  push1: {type: FORC}\n  src1: {type: CONS00, params: {k: 0.6}}\n"
         f"  mass: {{type: MAS002, params: {{m: 3 kg, theta: {theta_deg} deg}}}}\n",
-        "  - src.out -> push.1\n  - push.2 -> mass.2\n  - mass.1 -> free.1\n",
+        "  - src.out -> push.1\n  - push.2 -> mass.2\n  - src1.out -> push1.1\n"
+        "  - push1.2 -> mass.1\n",
         "  t_end: 0.5 s\n  print_interval: 10 ms\n  rtol: 1e-10\n",
     )
-    a = 1.5 / 3.0 + G * math.sin(math.radians(theta_deg))
+    a = (1.5 - 0.6) / 3.0 + G * math.sin(math.radians(theta_deg))
     t = tr.t
     np.testing.assert_allclose(tr["mass.a"], a, rtol=1e-14)  # measured 0 (exact arithmetic)
     np.testing.assert_allclose(tr["mass.v"], a * t, atol=1e-14)  # measured 8.9e-16
@@ -232,6 +233,7 @@ def test_elastic_stop_contact_damping_only_pushes():
     early = t < t[first_release] - 1e-4
     np.testing.assert_allclose(-0.01 - tr["mass.x"][early], pen[early], atol=7e-15)  # 6.5e-16
     assert np.all(tr["mass.Fstop"] >= 0.0)
+    np.testing.assert_allclose(tr["mass.a"], tr["mass.Fstop"] / 1.0, rtol=1e-15)  # m a = Fstop
     assert 0.0 < tr.final("mass.v") < 1.0
 
 
@@ -310,6 +312,29 @@ def test_mas011rt_relative_stop_contact_is_a_damped_oscillator(side):
     np.testing.assert_allclose(tr["spool.F3"], -tr["spool.R"], rtol=1e-15)
 
 
+def stop_law(xr, vr, ks, cs, lo=-1e-3, hi=1e-3):
+    """MAS011RT's documented push-only relative stop force (hand formula)."""
+    out = np.zeros_like(xr)
+    up, down = xr > hi, xr < lo
+    out[up] = np.maximum(0.0, ks * (xr[up] - hi) + cs * vr[up])
+    out[down] = np.minimum(0.0, ks * (xr[down] - lo) + cs * vr[down])
+    return out
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_mas011rt_light_damping_bounces_and_the_stop_never_pulls(side):
+    """cs = 2 N*s/m: the spool bounces off the stop; R = Fst at every sample follows the
+    push-only law from the recorded xr, vr, including the instants where the spring-damper
+    would pull (clipped to 0)."""
+    f1, f2 = (0.5, 2.0) if side > 0 else (2.0, 0.5)
+    blocks = SPOOL.replace("F1", str(f1)).replace("F2", str(f2)).replace("cs: 20", "cs: 2")
+    tr = run(blocks, SPOOL_WIRES, "  t_end: 0.1 s\n  print_interval: 0.02 ms\n  rtol: 1e-11\n")
+    law = stop_law(tr["spool.xr"], tr["spool.vr"], 1e4, 2.0)
+    pen, rate = side * tr["spool.xr"] - 1e-3, side * tr["spool.vr"]  # into the stop
+    assert np.any((pen > 0) & (1e4 * pen + 2.0 * rate < 0))  # the clip is exercised
+    np.testing.assert_allclose(tr["spool.R"], law, rtol=0, atol=1e-12)  # measured 0
+
+
 # ---- SCREW0: assembly offset, axial port, damping, backlash ----------------------------------
 
 SCREW = """\
@@ -353,13 +378,16 @@ def test_screw0_linear_contact_with_offset_axial_motion_and_damping():
     assert np.any((tr["screw.F"] > 0.0) & (tr["screw.d"] < 0.0))
 
 
-def test_screw0_backlash_flanks_push_only_with_damping():
-    """bl = 10 um, nut swept from d = -12 um to +12 um at 0.24 mm/s (screw fixed): F = 0 in
-    the gap |d| <= 5 um; beyond, min(0, k (d + bl/2) + c v) on the - flank and
-    max(0, k (d - bl/2) + c v) on the + flank (hand formula)."""
-    k, c, v = 2e6, 3e3, 2.4e-4
-    tr = screw_run(v, -12e-6, 0.0, f"{{k: {k}, c: {c}, bl: 10 um}}")
-    d = -12e-6 + v * tr.t
+@pytest.mark.parametrize("v", [2.4e-4, -2.4e-4])
+def test_screw0_backlash_flanks_push_only_with_damping(v):
+    """bl = 10 um, nut swept across d = -/+12 um at 0.24 mm/s either way (screw fixed): F = 0
+    in the gap |d| <= 5 um, even where the damping c v alone would pull; beyond,
+    min(0, k (d + bl/2) + c v) on the - flank and max(0, k (d - bl/2) + c v) on the + flank
+    (hand formula)."""
+    k, c = 2e6, 3e3
+    start = -12e-6 if v > 0 else 12e-6
+    tr = screw_run(v, start, 0.0, f"{{k: {k}, c: {c}, bl: 10 um}}")
+    d = start + v * tr.t
     expected = np.where(
         d > 5e-6,
         np.maximum(0.0, k * (d - 5e-6) + c * v),
