@@ -435,7 +435,7 @@ def _error(text: str) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     _ARGV[:] = list(sys.argv[1:] if argv is None else argv)
-    debug = "--debug" in _ARGV[:1] or (argv is None and "--debug" in sys.argv[1:2])
+    debug = "--debug" in _ARGV[:1]  # before parsing: an error while building the parser
     try:
         parser = build_parser()
         a = parser.parse_args(argv)
