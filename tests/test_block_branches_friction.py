@@ -89,6 +89,21 @@ def test_stiction_boundary_at_the_start_is_stuck():
     assert np.all(tr["mass.ph"] == 0.0) and np.all(tr["mass.x"] == 0.0)
 
 
+def test_small_forces_halt_and_slide_back_along_the_force():
+    """v0 = -1 m/s against +0.6 N (Fs = 0.3 N, Fc = 0.2 N, 1 kg): decelerates at 0.8 m/s^2,
+    halts at t1 = 1.25 s, then slides along +x at 0.4 m/s^2."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fc: 0.2 N, Fs: 0.3 N, v0: -1 m/s}}",
+        0.0,
+        "{type: CONS00, params: {k: 0.6}}",
+    )
+    tr = run(b, w, "  t_end: 2 s\n  print_interval: 1 ms\n  rtol: 1e-10\n")
+    t, t1 = tr.t, 1.25
+    after = t > t1 + 1e-9
+    assert np.all(tr["mass.ph"][after] == 1.0)
+    np.testing.assert_allclose(tr["mass.v"][after], 0.4 * (t[after] - t1), atol=3e-15)  # 2.2e-16
+
+
 def test_halts_then_slides_back_when_the_force_beats_stiction():
     """v0 = +1 m/s against F = -5 N (m = 2 kg, Fc = 1 N, Fs = 3 N): decelerates at 3 m/s^2,
     halts at t1 = 1/3 s (event), |Fa| = 5 > Fs: slides back at a = (-5 + 1)/2 = -2 m/s^2."""
@@ -107,22 +122,99 @@ def test_halts_then_slides_back_when_the_force_beats_stiction():
     np.testing.assert_allclose(tr["mass.x"][second], expected, atol=5e-12)  # measured 5e-13
 
 
-def test_breakaway_during_the_run_when_a_ramp_reaches_fs():
-    """F = 6 N/s * t on 1.5 kg with Fs = 3 N, Fc = 1 N: stuck until t_b = 0.5 s (state event
-    |Fa| = Fs), then m v' = 6 t - 1: v = (3 (t^2 - t_b^2) - (t - t_b)) / m."""
+@pytest.mark.parametrize(
+    "slope, fs, fc", [(6.0, 3.0, 1.0), (-6.0, 3.0, 1.0), (1.2, 0.6, 0.2)], ids=["+", "-", "small"]
+)
+def test_breakaway_during_the_run_when_a_ramp_reaches_fs(slope, fs, fc):
+    """F = slope * t on 1.5 kg: stuck until |F| = Fs at t_b = Fs/|slope| (state event), then
+    slides along F: m v' = slope t - sign(slope) Fc, v = (slope (t^2 - t_b^2)/2
+    - sign(slope) Fc (t - t_b)) / m (hand calculation)."""
     b, w = two_forces(
-        "{type: MAS005, params: {m: 1.5 kg, Fc: 1 N, Fs: 3 N}}",
+        f"{{type: MAS005, params: {{m: 1.5 kg, Fc: {fc} N, Fs: {fs} N}}}}",
         0.0,
-        "{type: UD00, params: {stages: [[0, 6, 1 s]]}}",
+        f"{{type: UD00, params: {{stages: [[0, {slope}, 1 s]]}}}}",
     )
     tr = run(b, w, EXP)
-    t, tb = tr.t, 0.5
+    t, tb, sign = tr.t, fs / abs(slope), math.copysign(1.0, slope)
     stuck, sliding = t < tb - 1e-6, t > tb + 1e-6
     assert np.all(tr["mass.ph"][stuck] == 0.0) and np.all(tr["mass.v"][stuck] == 0.0)
-    assert np.all(tr["mass.ph"][sliding] == 1.0)
+    assert np.all(tr["mass.ph"][sliding] == (1.0 if slope > 0 else 2.0))
     ts = t[sliding]
-    v = (3.0 * (ts**2 - tb**2) - (ts - tb)) / 1.5
+    v = (0.5 * slope * (ts**2 - tb**2) - sign * fc * (ts - tb)) / 1.5
     np.testing.assert_allclose(tr["mass.v"][sliding], v, atol=4e-12)  # measured 4.2e-13
+
+
+def test_breakaway_from_inside_an_elastic_stop_counts_the_contact_force():
+    """Stuck 10 um inside an elastic lower stop (kc = 1e5 N/m: the contact pushes 1 N along
+    +x, cc = 10 N*s/m), Fs = 3 N; an applied ramp 4 N/s along +x breaks it away when
+    1 N + 4 t = Fs, at t = 0.5 s (not 0.75 s, as without the contact)."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fc: 1 N, Fs: 3 N, stops: elastic, xmin: 0, "
+        "xmax: 1 m, kc: 1e5 N/m, cc: 10 N*s/m, x0: -1e-5 m}}",
+        0.0,
+        "{type: UD00, params: {stages: [[0, 4, 1 s]]}}",
+    )
+    tr = run(b, w, EXP)
+    moving = tr["mass.ph"] != 0.0
+    assert tr.t[np.argmax(moving)] == pytest.approx(0.5, abs=1e-14)  # measured 0
+    before = tr.t < 0.5 - 1e-9
+    assert np.all(tr["mass.x"][before] == -1e-5)
+    ff = 1.0 + 4.0 * tr.t[before]  # static friction = contact + applied force
+    np.testing.assert_allclose(tr["mass.Ff"][before], ff, rtol=1e-15)  # measured 0
+
+
+@pytest.mark.parametrize("end", ["lower", "upper"])
+def test_release_functions_act_only_at_a_stop(end):
+    """Sliding freely between ideal stops (v0 = +/-0.5 m/s, 1 kg, no friction) while the force
+    ramps through zero (-1 -> +1 N or +1 -> -1 N over 1 s): nothing happens at the zero
+    crossing; x = x0 + v0 t + F(t) integrated twice (hand formula)."""
+    sign = 1.0 if end == "lower" else -1.0
+    b, w = two_forces(
+        f"{{type: MAS005, params: {{m: 1 kg, stops: ideal, xmin: -1 m, xmax: 1 m, "
+        f"v0: {0.5 * sign} m/s}}}}",
+        0.0,
+        f"{{type: UD00, params: {{stages: [[{-sign}, {sign}, 1 s]]}}}}",
+    )
+    tr = run(b, w, EXP)
+    t = tr.t
+    x = 0.5 * sign * t - 0.5 * sign * t**2 + sign * t**3 / 3.0
+    np.testing.assert_allclose(tr["mass.x"], x, atol=8e-13)  # measured 7.9e-14
+    assert np.all(tr["mass.ph"] == 1.0)
+
+
+def test_upper_stop_with_stiction_holds_against_a_pull_below_fs():
+    """Pushed into the upper stop (+5 N), pulled with -2 N (< Fs = 3 N) from 0.5 s: held."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fc: 1 N, Fs: 3 N, stops: ideal, xmin: -1 m, "
+        "xmax: 10 mm}}",
+        0.0,
+        "{type: STEP0, params: {out0: 5, out1: -2, t0: 0.5 s}}",
+    )
+    tr = run(b, w, EXP)
+    late = tr.t > 0.2
+    assert np.all(tr["mass.ph"][late] == 4.0) and np.all(tr["mass.x"][late] == 0.01)
+
+
+def test_start_at_the_lower_stop_pulled_below_fs_is_held_at_the_stop():
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fc: 1 N, Fs: 3 N, stops: ideal, xmin: -10 mm, "
+        "xmax: 1 m, x0: -10 mm}}",
+        0.0,
+        "{type: CONS00, params: {k: 2}}",
+    )
+    tr = run(b, w, EXP)
+    assert np.all(tr["mass.ph"] == 3.0) and np.all(tr["mass.x"] == -0.01)
+
+
+def test_leaving_the_upper_stop_without_friction_is_phase_one():
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, stops: ideal, xmin: -1 m, xmax: 10 mm}}",
+        0.0,
+        "{type: STEP0, params: {out0: 2, out1: -2, t0: 0.5 s}}",
+    )
+    tr = run(b, w, EXP)
+    assert np.all(tr["mass.ph"][tr.t > 0.5 + 1e-9] == 1.0)
+    assert tr.final("mass.x") == pytest.approx(0.01 - 0.25, abs=5e-12)  # measured 5e-13
 
 
 @pytest.mark.parametrize("pull", [-2.0, 0.5])
@@ -213,6 +305,19 @@ def test_slow_start_with_coulomb_friction_halts_at_the_coulomb_distance():
     )  # measured 4.2e-16
     assert tr.final("mass.x") == pytest.approx(0.25, abs=3e-15)  # measured 2.8e-16
     assert tr.final("mass.ph") == 0.0
+
+
+def test_start_inside_an_elastic_stop_with_damping_breaks_away_at_once():
+    """As below, depth 50 um with cc = 10 N*s/m: at rest the contact pushes kc depth = 5 N
+    (the damping adds nothing at v = 0) > Fs = 3 N, so it slides from the start."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fc: 1 N, Fs: 3 N, stops: elastic, xmin: 0, "
+        "xmax: 1 m, kc: 1e5 N/m, cc: 10 N*s/m, x0: -5e-5 m}}",
+        0.0,
+        "{type: CONS00, params: {k: 0}}",
+    )
+    tr = run(b, w, "  t_end: 0.01 s\n  print_interval: 0.1 ms\n  rtol: 1e-11\n")
+    assert np.all(tr["mass.ph"][1:] == 1.0) and tr["mass.x"][-1] > -5e-5
 
 
 @pytest.mark.parametrize("depth", [1e-5, 5e-5])
