@@ -190,19 +190,21 @@ def test_hj000_leakage_across_a_fixed_piston_equalises_the_chambers():
     )  # measured 0
 
 
-@pytest.mark.parametrize("end", ["retracted", "extended"])
-def test_hj000_end_stops_push_only_with_stiffness_and_damping(end):
-    """The rod moved at 10 mm/s of extension (VELC02 gives x3 = -0.01 t into the jack) from
-    1 mm beyond an end: F_stop = max(0, -k x - c v) below 0, min(0, -k (x - stroke) - c v)
-    above the stroke (hand formula), zero inside."""
-    k, c, v = 1e6, 1e4, 0.01
-    x0 = -1e-3 if end == "retracted" else 0.2 - 5e-3
+@pytest.mark.parametrize("end, v", [("retracted", 0.01), ("extended", 0.01), ("extended", -0.01)])
+def test_hj000_end_stops_push_only_with_stiffness_and_damping(end, v):
+    """The rod moved at +/-10 mm/s of extension (VELC02 gives x3 = -v t into the jack) from
+    1 mm inside an end stop, into it or out of it: F_stop = max(0, -k x - c v) below 0,
+    min(0, -k (x - stroke) - c v) above the stroke (hand formula), zero inside; moving out, the
+    damping makes the formula pull before the rod leaves the stop and the contact lets go
+    (k = 1e4 N/m, c = 100 N*s/m: the last newton is crossed over 10 ms, sampled every 1 ms)."""
+    k, c = 1e4, 100.0
+    x0 = -1e-3 if end == "retracted" else 0.2 + 1e-3
     tr = run(
         f"""  speed: {{type: CONS00, params: {{k: {-v}}}}}
   drive: {{type: VELC02}}
   jack: {{type: HJ000, params: {jack_params(k_stop=k, c_stop=c, x0=x0)}}}""",
         "[speed.out -> drive.in, drive.p2 -> jack.3]",
-        t_end=0.8,
+        t_end=0.2,
         dt=1e-3,
     )
     x = x0 + v * tr.t
@@ -211,8 +213,11 @@ def test_hj000_end_stops_push_only_with_stiffness_and_damping(end):
         expected = np.where(x < 0, np.maximum(-k * x - c * v, 0.0), 0.0)
     else:
         expected = np.where(x > 0.2, np.minimum(-k * (x - 0.2) - c * v, 0.0), 0.0)
-    np.testing.assert_allclose(tr["jack.F_stop"], expected, rtol=0, atol=3e-10)  # 2.8e-11 N
-    assert np.any(expected != 0.0) and np.any(expected == 0.0)
+    np.testing.assert_allclose(tr["jack.F_stop"], expected, rtol=0, atol=3e-12)  # 2.8e-13 N
+    assert np.any(expected != 0.0)
+    if (end == "retracted") == (v > 0):  # moving out: the clip and the last newton are sampled
+        assert np.any(expected == 0.0)
+        assert np.any((np.abs(expected) > 0.0) & (np.abs(expected) < 1.0))
     # the rod force includes it: F = p1 A1 - p2 A2 - b v + F_stop
     np.testing.assert_allclose(
         tr["jack.F"],
@@ -320,3 +325,29 @@ def test_covered_laminar_overlap_edge_has_no_flow_force():
     assert o["Fh"] == pytest.approx(p1 * math.pi / 4 * (0.018**2 - 0.006**2), rel=1e-15)
     q_lam = math.pi * 0.018 * 5e-6**3 / (12 * RHO * NU * (-h + 1e-4)) * (p1 - p2)
     assert o["q"] == pytest.approx(q_lam, rel=3e-15)  # measured 2.3e-16
+
+
+@pytest.mark.parametrize("area_model", ["clearance", "laminar_overlap"])
+def test_land_flow_number_regime_uses_the_land_hydraulic_diameter(area_model):
+    """regime flow_number on a land: d_h = 2 sqrt(h^2 + c^2) (clearance) or 2 h (laminar
+    overlap, open edge), q_turb = Cq tanh(2 d_h u / (nu lambda_crit)) A u with
+    u = sqrt(2 dp / rho) (hand formula); dp = 200 Pa keeps the tanh unsaturated."""
+    x, dp = 30e-6, 200.0
+    o = out(
+        "BAO011",
+        {"p1": 1e6 + dp, "p2": 1e6, "x3": x},
+        **LAND,
+        regime="flow_number",
+        area_model=area_model,
+    )
+    h = x + 10e-6
+    u = math.sqrt(2 * dp / RHO)
+    if area_model == "clearance":
+        r = math.sqrt(h * h + 25e-12)
+        area, d_h, lam = math.pi * 0.018 * r, 2 * r, 0.0
+    else:
+        area, d_h = math.pi * 0.018 * h, 2 * h
+        lam = math.pi * 0.018 * 5e-6**3 / (12 * RHO * NU * 1e-4) * dp  # l_min seal
+    q = 0.7 * math.tanh(2 * d_h * u / (NU * 100.0)) * area * u + lam
+    assert 2 * d_h * u / (NU * 100.0) < 0.1
+    assert o["q"] == pytest.approx(q, rel=1e-14)  # measured 0
