@@ -13,7 +13,7 @@ import pytest
 import blockflow
 from blockflow.registry import registry
 
-ROWS = [(0.0, 1.0), (0.1, 3.0), (0.25, 3.0), (0.4, -2.0)]
+ROWS = [(0.05, 1.0), (0.15, 3.0), (0.3, 3.0), (0.45, -2.0)]  # starts after t = 0
 
 
 def run(tmp_path, blocks: str, connections: str, t_end: float, dt: float, extra: str = ""):
@@ -27,7 +27,8 @@ def run(tmp_path, blocks: str, connections: str, t_end: float, dt: float, extra:
 
 
 def held(t: float) -> float:
-    """The zero-order hold of ROWS, right-continuous, last value after the table."""
+    """The zero-order hold of ROWS, right-continuous, the first value before the table and the
+    last one after it."""
     value = ROWS[0][1]
     for ti, yi in ROWS:
         if t >= ti:
@@ -36,13 +37,16 @@ def held(t: float) -> float:
 
 
 def linear(t: float) -> float:
-    """ROWS joined by straight lines: 1 -> 3 over [0, 0.1], 3 until 0.25, 3 -> -2 until 0.4."""
-    if t <= 0.1:
-        return 1.0 + 20.0 * t
-    if t <= 0.25:
+    """ROWS joined by straight lines: 1 until 0.05, 1 -> 3 until 0.15, 3 until 0.3, 3 -> -2
+    until 0.45, then -2."""
+    if t <= 0.05:
+        return 1.0
+    if t <= 0.15:
+        return 1.0 + 20.0 * (t - 0.05)
+    if t <= 0.3:
         return 3.0
-    if t <= 0.4:
-        return 3.0 - 5.0 * (t - 0.25) / 0.15
+    if t <= 0.45:
+        return 3.0 - 5.0 * (t - 0.3) / 0.15
     return -2.0
 
 
@@ -50,30 +54,39 @@ def test_table0_hold_is_right_continuous_at_every_change(tmp_path):
     tr = run(tmp_path, "  tab: {type: TABLE0, params: {table: tab.csv}}", "[]", 0.6, 0.01)
     expected = np.array([held(t) for t in tr.t])
     np.testing.assert_array_equal(tr["tab.y"], expected)
-    k = int(np.argmin(np.abs(tr.t - 0.1)))
-    assert tr.t[k] == pytest.approx(0.1, abs=1e-15) and tr["tab.y"][k] == 3.0
-    k = int(np.argmin(np.abs(tr.t - 0.4)))
+    k = int(np.argmin(np.abs(tr.t - 0.15)))
+    assert tr.t[k] == pytest.approx(0.15, abs=1e-15) and tr["tab.y"][k] == 3.0
+    k = int(np.argmin(np.abs(tr.t - 0.45)))
     assert tr["tab.y"][k] == -2.0 and tr["tab.y"][k - 1] == 3.0
 
 
 def test_table0_sample_and_hold_reads_each_period_in_its_middle(tmp_path):
-    """period 0.15 s: [0, 0.15) holds the value at 0.075 (1), [0.15, 0.3) at 0.225 (3),
-    [0.3, 0.45) at 0.375 (3), [0.45, ...) at 0.525 (-2)."""
+    """period 0.2 s from the first row (0.05 s): [0.05, 0.25) holds the value at 0.15 (3, not
+    the 1 at the period's start), [0.25, 0.45) the one at 0.35 (3), [0.45, ...) the one at 0.55
+    (-2); before the table the first value (1)."""
     tr = run(
         tmp_path,
-        "  tab: {type: TABLE0, params: {table: tab.csv, period: 0.15 s}}",
+        "  tab: {type: TABLE0, params: {table: tab.csv, period: 0.2 s}}",
         "[]",
-        0.6,
+        0.7,
         0.005,
     )
-    expected = np.array([held(0.15 * (np.floor(t / 0.15 + 1e-9) + 0.5)) for t in tr.t])
+
+    def sample_and_hold(t):
+        if t < 0.05:
+            return 1.0
+        k = np.floor((t - 0.05) / 0.2 + 1e-9)
+        return held(0.05 + (k + 0.5) * 0.2)
+
+    expected = np.array([sample_and_hold(t) for t in tr.t])
     np.testing.assert_array_equal(tr["tab.y"], expected)
     assert set(expected) == {1.0, 3.0, -2.0}
 
 
 def test_table0_linear_interpolation_and_its_integral(tmp_path):
     """interp linear: the straight lines between rows; integrated by INT0, the area under them
-    (trapezoids, by hand): 0.2 by 0.1 s, 0.65 by 0.25 s, 0.725 by 0.4 s, then -2 per second."""
+    (by hand): 0.05 by 0.05 s, 0.25 by 0.15 s, 0.7 by 0.3 s, 0.775 by 0.45 s, then -2 per
+    second."""
     tr = run(
         tmp_path,
         "  tab: {type: TABLE0, params: {table: tab.csv, interp: linear}}\n  int: {type: INT0}",
@@ -82,17 +95,20 @@ def test_table0_linear_interpolation_and_its_integral(tmp_path):
         0.005,
     )
     expected = np.array([linear(t) for t in tr.t])
-    np.testing.assert_allclose(tr["tab.y"], expected, rtol=0, atol=9e-15)  # measured 8.9e-16
+    np.testing.assert_allclose(tr["tab.y"], expected, rtol=0, atol=1.4e-14)  # measured 1.3e-15
 
     def area(t):
-        if t <= 0.1:
-            return t + 10.0 * t * t
-        if t <= 0.25:
-            return 0.2 + 3.0 * (t - 0.1)
-        if t <= 0.4:
-            s = t - 0.25
-            return 0.65 + 3.0 * s - 5.0 / 0.3 * s * s
-        return 0.725 - 2.0 * (t - 0.4)
+        if t <= 0.05:
+            return t
+        if t <= 0.15:
+            s = t - 0.05
+            return 0.05 + s + 10.0 * s * s
+        if t <= 0.3:
+            return 0.25 + 3.0 * (t - 0.15)
+        if t <= 0.45:
+            s = t - 0.3
+            return 0.7 + 3.0 * s - 5.0 / 0.3 * s * s
+        return 0.775 - 2.0 * (t - 0.45)
 
     np.testing.assert_allclose(
         tr["int.y"], [area(t) for t in tr.t], rtol=0, atol=2.5e-10
@@ -102,10 +118,22 @@ def test_table0_linear_interpolation_and_its_integral(tmp_path):
 def test_table0_time_events_at_value_and_slope_changes():
     cls = registry()["TABLE0"]
     tab = (np.array([t for t, _ in ROWS]), np.array([y for _, y in ROWS]))
-    assert cls.time_events(1.0, tab, 0.0, 0.0) == [0.0, 0.1, 0.4]  # value changes
-    assert cls.time_events(1.0, tab, 1.0, 0.0)[:3] == [0.0, 0.1, 0.25]  # slope changes
-    events = cls.time_events(0.6, tab, 0.0, 0.15)  # every period from the first row
-    np.testing.assert_allclose(events[:5], [0.0, 0.15, 0.3, 0.45, 0.6], atol=1e-15)
+    assert cls.time_events(1.0, tab, 0.0, 0.0) == [0.05, 0.15, 0.45]  # value changes
+    assert cls.time_events(1.0, tab, 1.0, 0.0)[:3] == [0.05, 0.15, 0.3]  # slope changes
+    events = cls.time_events(0.7, tab, 0.0, 0.2)  # every period from the first row to t_end
+    np.testing.assert_allclose(events[:4], [0.05, 0.25, 0.45, 0.65], atol=1e-15)
+    assert all(e < 0.7 + 0.2 for e in events)
+
+    def table(rows):
+        return (np.array([t for t, _ in rows]), np.array([y for _, y in rows]))
+
+    # a change at consecutive rows; equal slopes with different steps (no kink); a slope change
+    # of exactly 1; a jump written as two rows at one time (linear: steps at 0.1 both sides)
+    assert cls.time_events(1.0, table([(0, 1), (1, 3), (2, -2), (3, -2)]), 0.0, 0.0) == [0, 1, 2]
+    assert cls.time_events(5.0, table([(0, 0), (0.1, 1), (0.3, 3)]), 1.0, 0.0) == [0.0]
+    assert cls.time_events(5.0, table([(0, 0), (1, 1), (2, 3)]), 1.0, 0.0) == [0.0, 1.0]
+    jump = table([(0, 0), (0.1, 1), (0.1, 3), (0.2, 3)])
+    assert cls.time_events(5.0, jump, 1.0, 0.0) == [0.0, 0.1]
 
 
 @pytest.mark.xfail(
@@ -116,7 +144,7 @@ def test_table0_time_events_at_value_and_slope_changes():
 def test_table0_linear_has_a_time_event_at_the_last_row():
     cls = registry()["TABLE0"]
     tab = (np.array([t for t, _ in ROWS]), np.array([y for _, y in ROWS]))
-    assert 0.4 in cls.time_events(1.0, tab, 1.0, 0.0)
+    assert 0.45 in cls.time_events(1.0, tab, 1.0, 0.0)
 
 
 # ---- UD00: cyclic profiles started later ------------------------------------------------------
