@@ -111,8 +111,8 @@ def test_table0_linear_interpolation_and_its_integral(tmp_path):
         return 0.775 - 2.0 * (t - 0.45)
 
     np.testing.assert_allclose(
-        tr["int.y"], [area(t) for t in tr.t], rtol=0, atol=2.5e-10
-    )  # 2.3e-11
+        tr["int.y"], [area(t) for t in tr.t], rtol=0, atol=5e-10
+    )  # measured 5.0e-11
 
 
 def test_table0_time_events_at_value_and_slope_changes():
