@@ -363,7 +363,8 @@ def write_recording(
     rec.set_log_tick_enabled(False)
     sinks = []
     if spawn:
-        rr.spawn(port=VIEWER_PORT, connect=False)  # reuses a viewer already on that port
+        # reuses a viewer already on that port
+        rr.spawn(port=VIEWER_PORT, connect=False, executable_path=viewer_executable())
         sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"))
     with contextlib.ExitStack() as stack:
         if path is not None:
@@ -529,3 +530,10 @@ def cli_view(a: argparse.Namespace) -> int:
         say(f"wrote {escape(str(screenshot(a.file, png)))}")
         return 0
     return view_file(a.file, serve_web=a.serve_web)
+
+
+def viewer_executable() -> str | None:
+    """The ``rerun`` viewer installed beside this Python (a venv's ``bin/``), so that a
+    ``blockflow`` run from a venv that is not activated finds it; None: search ``PATH``."""
+    candidate = Path(sys.executable).parent / ("rerun.exe" if os.name == "nt" else "rerun")
+    return str(candidate) if candidate.is_file() else None

@@ -21,15 +21,20 @@ def screenshot(rrd: str | Path, png: str | Path, wait: float = 12.0) -> Path:
     rrd, png = Path(rrd), Path(png)
     if not rrd.is_file():
         raise BlockflowError(f"{rrd}: no such recording")
-    try:
-        from rerun.experimental import ViewerClient
-    except ImportError as exc:
-        raise BlockflowError(f"this rerun-sdk has no headless viewer control: {exc}") from None
+    import rerun as rr
+
+    from .rerun_export import viewer_executable
+
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     try:
-        client = ViewerClient.spawn(headless=True, port=port, hide_welcome_screen=True)
+        client = rr.Viewer.spawn(
+            headless=True,
+            port=port,
+            hide_welcome_screen=True,
+            executable_path=viewer_executable(),
+        )
     except Exception as exc:  # the viewer binary reports graphics problems as plain errors
         raise BlockflowError(
             f"cannot start the headless viewer ({exc}); it needs a Vulkan driver: "

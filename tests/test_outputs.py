@@ -288,7 +288,7 @@ def test_rrd_content_is_deterministic_and_has_no_wall_clock(lag_file, tmp_path):
 
 # ---- screenshots -------------------------------------------------------------------------------
 class _FakeViewer:
-    """Stands in for rerun's headless ViewerClient: ``write`` says whether a shot appears."""
+    """Stands in for rerun's headless Viewer: ``write`` says whether a shot appears."""
 
     write = True
 
@@ -310,8 +310,8 @@ class _FakeViewer:
 
 @pytest.fixture
 def fake_viewer(monkeypatch):
-    experimental = pytest.importorskip("rerun.experimental")
-    monkeypatch.setattr(experimental, "ViewerClient", _FakeViewer, raising=False)
+    rerun = pytest.importorskip("rerun")
+    monkeypatch.setattr(rerun, "Viewer", _FakeViewer)
     return _FakeViewer
 
 

@@ -27,6 +27,7 @@ from blockflow.rerun_export import (
     export_run,
     grid_columns,
     runs_to_rerun,
+    viewer_executable,
 )
 from blockflow.trace import Trace
 
@@ -352,14 +353,12 @@ def _screenshots(rrd: Path, shot: Path):
                 )
             pytest.fail(f"the viewer wrote no screenshot: {log}")
         yield shot
-    try:
-        from rerun.experimental import ViewerClient
-    except ImportError:
-        return
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    client = ViewerClient.spawn(headless=True, port=port, hide_welcome_screen=True)
+    client = rr.Viewer.spawn(
+        headless=True, port=port, hide_welcome_screen=True, executable_path=viewer_executable()
+    )
     try:
         client.open(str(rrd.resolve()))
         deadline = time.monotonic() + 30.0
@@ -399,14 +398,15 @@ def test_spawn_with_display_streams_to_the_viewer(lag_trace, tmp_path, monkeypat
     on a free port) with its views, and the --rrd file is written as well."""
     from blockflow import rerun_export
 
-    viewer_client = pytest.importorskip("rerun.experimental").ViewerClient
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     monkeypatch.setattr(rerun_export, "VIEWER_PORT", port)
     monkeypatch.setenv("DISPLAY", ":0")
     try:
-        client = viewer_client.spawn(headless=True, port=port, hide_welcome_screen=True)
+        client = rr.Viewer.spawn(
+            headless=True, port=port, hide_welcome_screen=True, executable_path=viewer_executable()
+        )
     except Exception as exc:  # no graphics adapter: the viewer cannot start
         pytest.skip(f"the headless Rerun viewer cannot start here: {exc}")
     try:
