@@ -396,7 +396,9 @@ class _Generator:
         self.mode_index = mode_index
         # no builtins in the generated code, but __import__: numpy's C methods (ndarray.sum)
         # import their Python helpers lazily at the first call, through the caller's builtins
-        self.namespace: dict[str, Any] = {"__builtins__": {"__import__": builtins.__import__}}
+        self.namespace: dict[str, Any] = {
+            "__builtins__": {"__import__": builtins.__import__, "sum": builtins.sum}
+        }
         self.local: dict[VarRef, str] = {}
         for inst in d.instances.values():
             for o in inst.cls.output_names():
@@ -450,7 +452,7 @@ class _Generator:
         for _, _, var in inst.cls.input_vars():
             drv = [p for p in d.drivers.get((bid, var.name), []) if p in computed]
             if drv:
-                args.append(" + ".join(self.local[p] for p in drv))
+                args.append(_sum_expr([self.local[p] for p in drv]))
             else:
                 args.append(repr(float(var.default)))
         args += self._state_args(bid)
@@ -476,7 +478,7 @@ class _Generator:
                 for _, _, v in self.d.instances[call.block].cls.input_vars()
                 if v.name == name
             )
-            expr = " + ".join(self.local[p] for p in drv) if drv else repr(float(default))
+            expr = _sum_expr([self.local[p] for p in drv]) if drv else repr(float(default))
         return (
             f"    {self.local[(call.block, out)]} = {sign}({expr})"
             if sign
@@ -546,8 +548,7 @@ class _Generator:
             lines.append("    return []")
             return "\n".join(lines)
         if self.scalar_states:
-            total = " + ".join(name for _, name in ders)
-            lines.append(f"    chk = {total}")
+            lines.append(f"    chk = {_sum_expr([name for _, name in ders])}")
             lines.append("    if chk - chk != 0.0:")
             lines.append("        _nonfinite(t, y)")
             lines.append(f"    return [{', '.join(name for _, name in ders)}]")
@@ -603,3 +604,16 @@ class _Generator:
                 parts += [f"{g}[{k}]" for k in active[inst.id]]
         lines.append(f"    return ({', '.join(parts)},)")
         return "\n".join(lines)
+
+
+#: longest ``a + b + ...`` written out: the compiler recurses once per ``+``, and a sum over
+#: thousands of states or drivers would exceed its recursion limit
+MAX_PLAIN_SUM = 100
+
+
+def _sum_expr(terms: list[str]) -> str:
+    """Python source for the sum of ``terms``: written out when short (the hot path of small
+    models, exactly left to right), a ``sum`` over a flat tuple when long."""
+    if len(terms) <= MAX_PLAIN_SUM:
+        return " + ".join(terms)
+    return f"sum(({', '.join(terms)},))"

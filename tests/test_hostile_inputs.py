@@ -26,10 +26,11 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import blockflow
-from blockflow import DiagramError, compile_diagram, diagram_from_text
+from blockflow import DiagramError, compile_diagram, diagram_from_text, simulate
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -1070,15 +1071,19 @@ def test_large_diagrams_load_or_are_refused_in_seconds():
 
 
 @pytest.mark.timeout(120)
-@pytest.mark.xfail(
-    raises=RecursionError,
-    reason="model.py's rhs writes 'chk = d0 + d1 + ... + dN' as one expression; 3000 states "
-    "exceed the compiler's nesting (owner of model.py: sum a list instead)",
-    strict=False,
-)
-def test_3000_state_chain_compiles():
-    m = compile_diagram(diagram_from_text(chain(3000), "c.yaml"))
+def test_3000_state_chain_compiles_and_runs():
+    """2999 lags in a chain (sums of thousands of terms in the generated code stay flat): the
+    first two against their closed forms, 1 - e^-t and 1 - e^-t (1 + t) (tau = 1 s)."""
+    d = diagram_from_text(chain(3000), "c.yaml")
+    d.experiment.t_end, d.experiment.print_interval, d.experiment.rtol = 0.5, 0.1, 1e-9
+    m = compile_diagram(d)
     assert m.n_states == 2999
+    tr = simulate(m)
+    t = tr.t
+    # measured 4.4e-10 and 8.4e-10 at rtol 1e-9
+    np.testing.assert_allclose(tr["b1.y"], 1 - np.exp(-t), rtol=0, atol=5e-9)
+    np.testing.assert_allclose(tr["b2.y"], 1 - np.exp(-t) * (1 + t), rtol=0, atol=5e-9)
+    assert np.isfinite(tr["b2999.y"]).all()
 
 
 if __name__ == "__main__":  # python tests/test_hostile_inputs.py [hand|mutations|N]: counts only
