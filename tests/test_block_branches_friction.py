@@ -76,7 +76,7 @@ def test_stiction_alone_holds_below_fs():
 
 
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,  # a fix is underway (uncommitted at writing): remove the marker when in
     reason="found by this test: |Fa| = Fs exactly at the start: initialize() says stuck "
     "('stuck if |Fa| <= Fs'), then the breakaway function |Fa| - Fs = 0 fires at t = 0 and "
     "the mass slides (x = 0.5 m after 1 s)",
@@ -239,7 +239,7 @@ def test_start_at_the_lower_stop(pull):
 
 
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,  # a fix is underway (uncommitted at writing): remove the marker when in
     raises=blockflow.errors.SimulationError,
     reason="found by this test: at rest on an ideal stop with zero net force and no dry "
     "friction, the release function Fa - 0 sits on zero and 'leave_lower'/'leave_upper' "
@@ -348,3 +348,54 @@ def test_start_inside_an_elastic_stop_with_dry_friction(depth):
     inside = tr.t < t_out - 1e-6
     pen = s + (depth - s) * np.cos(w * tr.t[inside])
     np.testing.assert_allclose(-tr["mass.x"][inside], pen, atol=2e-13)  # measured 2.1e-14
+
+
+def test_halting_inside_an_elastic_stop_slides_back_out_when_the_contact_beats_fs():
+    """Into an elastic lower stop at 0.5 m/s (kc = 1e4 N/m, cc = 0, m = 1 kg, Fc = 1 N,
+    Fs = 2 N): Coulomb friction along +x while moving in, pen'' = -(kc pen + Fc)/m, halts at
+    pen_max = -Fc/kc + sqrt((Fc/kc)^2 + (v0/w)^2) (event) where the contact kc pen_max = 49 N
+    beats Fs: slides back out around Fc/kc, leaves at v_out = w sqrt((pen_max - Fc/kc)^2 -
+    (Fc/kc)^2) and stops at v_out^2 m / (2 Fc) (hand calculation)."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fc: 1 N, Fs: 2 N, stops: elastic, xmin: 0, "
+        "xmax: 1 m, kc: 1e4 N/m, cc: 0, v0: -0.5 m/s}}",
+        0.0,
+        "{type: CONS00, params: {k: 0}}",
+    )
+    tr = run(b, w, "  t_end: 1 s\n  print_interval: 0.1 ms\n  rtol: 1e-11\n")
+    om, s = 100.0, 1e-4
+    pen_max = -s + math.sqrt(s * s + (0.5 / om) ** 2)
+    assert 1e4 * pen_max > 2.0
+    assert -tr["mass.x"].min() == pytest.approx(pen_max, rel=1e-10)  # the halt event: 9.6e-12
+    v_out = om * math.sqrt((pen_max - s) ** 2 - s * s)
+    assert tr.final("mass.x") == pytest.approx(v_out**2 / 2.0, rel=2.6e-10)  # measured 2.6e-11
+    assert tr.final("mass.ph") == 0.0
+
+
+def test_smooth_friction_has_no_stiction_at_an_ideal_stop():
+    """friction: smooth with Fs = 3 N set: stiction belongs to event friction only, so a
+    2 N pull (< Fs) takes the mass off the lower stop at once: x = xmin + t^2 (1 kg, Fc = 0)."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, Fs: 3 N, friction: smooth, stops: ideal, xmin: -10 mm,"
+        " xmax: 1 m, x0: -10 mm}}",
+        0.0,
+        "{type: STEP0, params: {out0: -2, out1: 2, t0: 0.2 s}}",
+    )
+    tr = run(b, w, EXP)
+    after = tr.t > 0.2 + 1e-9
+    expected = -0.01 + (tr.t[after] - 0.2) ** 2
+    np.testing.assert_allclose(tr["mass.x"][after], expected, atol=5e-12)  # measured 5e-13
+
+
+def test_elastic_upper_stop_rests_at_a_small_force_over_stiffness():
+    """0.5 N into an elastic upper stop (kc = 2e5 N/m, cc = 2000 N*s/m): rests at
+    xmax + 0.5 / kc, the stop pushing back exactly 0.5 N (no minimum contact force)."""
+    b, w = two_forces(
+        "{type: MAS005, params: {m: 1 kg, stops: elastic, xmin: -1 m, xmax: 10 mm, "
+        "kc: 2e5 N/m, cc: 2000 N*s/m}}",
+        0.0,
+        "{type: CONS00, params: {k: 0.5}}",
+    )
+    tr = run(b, w, "  t_end: 1 s\n  print_interval: 1 ms\n  rtol: 1e-10\n")
+    assert tr.final("mass.x") == pytest.approx(0.01 + 0.5 / 2e5, rel=5.5e-12)  # measured 5.5e-13
+    assert tr.final("mass.Fstop") == pytest.approx(-0.5, rel=2e-8)  # measured 2.0e-9

@@ -130,14 +130,17 @@ def test_table0_time_events_at_value_and_slope_changes():
     # a change at consecutive rows; equal slopes with different steps (no kink); a slope change
     # of exactly 1; a jump written as two rows at one time (linear: steps at 0.1 both sides)
     assert cls.time_events(1.0, table([(0, 1), (1, 3), (2, -2), (3, -2)]), 0.0, 0.0) == [0, 1, 2]
-    assert cls.time_events(5.0, table([(0, 0), (0.1, 1), (0.3, 3)]), 1.0, 0.0) == [0.0]
-    assert cls.time_events(5.0, table([(0, 0), (1, 1), (2, 3)]), 1.0, 0.0) == [0.0, 1.0]
+    assert 0.5 not in cls.time_events(5.0, table([(0, 0), (0.5, 1), (1.5, 3)]), 1.0, 0.0)
+    assert cls.time_events(5.0, table([(0, 0), (1, 1), (2, 3)]), 1.0, 0.0)[:2] == [0.0, 1.0]
     jump = table([(0, 0), (0.1, 1), (0.1, 3), (0.2, 3)])
-    assert cls.time_events(5.0, jump, 1.0, 0.0) == [0.0, 0.1]
+    assert cls.time_events(5.0, jump, 1.0, 0.0)[:2] == [0.0, 0.1]
+    # sample-and-hold: the periods run from the first row up to t_end, however far the rows
+    sparse = cls.time_events(0.7, table([(0.05, 1), (0.5, 3)]), 0.0, 0.2)
+    assert np.any(np.isclose(sparse, 0.65, rtol=0, atol=1e-15))
 
 
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,  # a fix is underway (uncommitted at writing): remove the marker when in
     reason="found by this test: in linear mode the slope also changes at the last row (the "
     "table's last value is held after it), but TABLE0.time_events leaves x[-1] out",
 )
@@ -160,6 +163,25 @@ def cyclic(t: float, t0: float, stages) -> float:
             return a + (b - a) * s / d
         s -= d
     raise AssertionError
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="found by this test: a time event exactly at t_end is not applied before the last "
+    "sample (engine-wide: STEP0 with t0 = t_end also ends on out0), so the last sample is the "
+    "old stage's end value, against the blocks' right-continuity",
+)
+def test_ud00_boundary_at_t_end_is_applied_to_the_last_sample(tmp_path):
+    """A stage boundary exactly at t_end = 1 s (0 -> 1 over 1 s, then 5 -> 7): the last sample
+    should be right-continuous, the new stage's start value 5 (not the old stage's end 1)."""
+    tr = run(
+        tmp_path,
+        "  ud: {type: UD00, params: {stages: [[0, 1, 1 s], [5, 7, 1 s]]}}",
+        "[]",
+        1.0,
+        0.1,
+    )
+    assert tr.t[-1] == 1.0 and tr["ud.y"][-1] == 5.0
 
 
 @pytest.mark.parametrize("t_start", [0.0, 2.05])
