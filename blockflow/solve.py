@@ -121,6 +121,14 @@ class Recorder:
         self.y.append(np.asarray(ys, dtype=float).reshape(len(ts), -1))
         self.v.append(out)
 
+    def resample_last(self, t: float, y: np.ndarray) -> None:
+        """Record the sample at ``t`` again from ``y``, if it is the last one: the end time's
+        sample after the time events there (samples are right-continuous, the last too)."""
+        if not self.t or self.t[-1][-1] != t:
+            return
+        self.t[-1], self.y[-1], self.v[-1] = self.t[-1][:-1], self.y[-1][:-1], self.v[-1][:-1]
+        self.add(np.array([t]), y[None, :])
+
 
 def simulate(model: Model, exp: Experiment | None = None) -> Trace:
     """Integrate ``model`` over the experiment; returns a Trace (raises SimulationError, whose
@@ -189,6 +197,8 @@ def _simulate(model: Model, exp: Experiment) -> Trace:
             fired = True
         if fired and g_before is not None:
             y = _events_across_jump(model, tb, np.asarray(g_before), y, stats)
+        if fired and tb == exp.t_end:
+            rec.resample_last(tb, y)
     stats.wall_time = _time.perf_counter() - wall0
     return _trace(model, exp, rec, stats)
 
@@ -207,14 +217,28 @@ def _merge_instants(events: list[tuple[float, str, int]], exp: Experiment):
     return merged
 
 
+#: what an exactly-zero event function reads as for solve_ivp: just short of zero, on the side
+#: it crosses from
+ZERO_SIDE = 1e-300
+
+
+def _crossed(g_old: float, g_new: float, direction: int) -> bool:
+    """The one rule for state events: a zero-crossing function fires when it moves strictly
+    past zero in its direction, from zero or from the other side.  A function that stays at
+    exactly zero does not fire (its block's condition holds with equality: stuck at
+    ``|Fa| = Fs``, at rest on a stop under no force)."""
+    rising = g_old <= 0.0 < g_new
+    falling = g_old >= 0.0 > g_new
+    return (direction >= 0 and rising) or (direction <= 0 and falling)
+
+
 def _events_across_jump(model: Model, t: float, g_before: np.ndarray, y: np.ndarray, stats):
     """State events a time event triggers (a force step releasing a mass held at a stop): a
     zero-crossing function whose sign changed across the jump, in its direction, fires now;
     the integrator restarting after the jump would never see that crossing."""
     g_after = np.asarray(model.zero_crossings(t, y))
     for j, (bid, local, direction) in enumerate(model.event_owners):
-        rising, falling = g_before[j] < 0 <= g_after[j], g_before[j] > 0 >= g_after[j]
-        if (direction >= 0 and rising) or (direction <= 0 and falling):
+        if _crossed(g_before[j], g_after[j], direction):
             y = model.apply_event(bid, local, t, y)
             stats.state_events += 1
     return y
@@ -343,11 +367,21 @@ def _ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
                 cache["key"], cache["val"] = key, model.zero_crossings(t, yy)
             return cache["val"]
 
-        def event_function(k: int):
-            return lambda t, yy: zc(t, yy)[k]
+        def event_function(k: int, direction: int):
+            if direction == 0:
+                return lambda t, yy: zc(t, yy)[k]
+            # exactly zero counts as not yet crossed (see _crossed): a function resting on
+            # zero (a mass stuck with |Fa| = Fs) never fires; scipy alone would fire it
+            rest = -direction * ZERO_SIDE
+
+            def fn(t, yy):
+                g = zc(t, yy)[k]
+                return g if g != 0.0 else rest
+
+            return fn
 
         for k, (_, _, direction) in enumerate(owners):
-            fn = event_function(k)
+            fn = event_function(k, direction)
             fn.terminal = True
             fn.direction = direction
             events.append(fn)
@@ -679,8 +713,7 @@ def _fixed_step(model, exp, ta, tb, y, seg, rec, stats):
         if zc is not None:
             g_new = np.asarray(zc(t_new, y))
             for i, (bid, local, direction) in enumerate(model.event_owners):
-                rising, falling = g_old[i] < 0 <= g_new[i], g_old[i] > 0 >= g_new[i]
-                if (direction >= 0 and rising) or (direction <= 0 and falling):
+                if _crossed(g_old[i], g_new[i], direction):
                     if ts:  # record the samples taken under the old modes before they change
                         rec.add(np.array(ts), np.array(ys).reshape(len(ts), -1))
                         ts, ys = [], []

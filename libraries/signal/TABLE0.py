@@ -94,7 +94,9 @@ class TableReplay(Block):
             jumps = np.nonzero(np.diff(y) != 0.0)[0] + 1
         else:
             dx = np.diff(x)
-            slope = np.diff(y) / np.where(dx > 0, dx, np.inf)
+            # after the last row its value is held: slope 0, so a last sloped segment ends in
+            # a corner there
+            slope = np.append(np.diff(y) / np.where(dx > 0, dx, np.inf), 0.0)
             jumps = np.nonzero(np.diff(slope) != 0.0)[0] + 1
         return [float(x[0])] + [float(v) for v in np.unique(x[jumps])]
 
