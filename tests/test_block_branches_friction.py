@@ -75,13 +75,10 @@ def test_stiction_alone_holds_below_fs():
     np.testing.assert_allclose(tr["mass.Ff"], 0.3, rtol=1e-15)
 
 
-@pytest.mark.xfail(
-    strict=False,  # a fix is underway (uncommitted at writing): remove the marker when in
-    reason="found by this test: |Fa| = Fs exactly at the start: initialize() says stuck "
-    "('stuck if |Fa| <= Fs'), then the breakaway function |Fa| - Fs = 0 fires at t = 0 and "
-    "the mass slides (x = 0.5 m after 1 s)",
-)
 def test_stiction_boundary_at_the_start_is_stuck():
+    """|Fa| = Fs exactly from the start: stuck ('stuck if |Fa| <= Fs').  Found by this test:
+    the breakaway function |Fa| - Fs = 0 used to fire at t = 0 and the mass slid (x = 0.5 m
+    after 1 s); fixed by the engine's one crossing rule (1f6baf7)."""
     b, w = two_forces(
         "{type: MAS005, params: {m: 2 kg, Fs: 2 N}}", 0.0, "{type: CONS00, params: {k: 2}}"
     )
@@ -238,15 +235,11 @@ def test_start_at_the_lower_stop(pull):
         np.testing.assert_allclose(tr["mass.x"], expected, atol=2e-11)  # measured 1.9e-12
 
 
-@pytest.mark.xfail(
-    strict=False,  # a fix is underway (uncommitted at writing): remove the marker when in
-    raises=blockflow.errors.SimulationError,
-    reason="found by this test: at rest on an ideal stop with zero net force and no dry "
-    "friction, the release function Fa - 0 sits on zero and 'leave_lower'/'leave_upper' "
-    "chatters at t = 0 (SimulationError) instead of the mass staying put",
-)
 @pytest.mark.parametrize("end", ["lower", "upper"])
 def test_at_rest_on_a_stop_with_no_force_stays_there(end):
+    """At rest on an ideal stop under no force, no dry friction: stays put.  Found by this
+    test: the release function Fa - 0 sat on zero and 'leave_lower'/'leave_upper' chattered
+    at t = 0 (SimulationError); fixed by the engine's one crossing rule (1f6baf7)."""
     x0 = "-10 mm" if end == "lower" else "10 mm"
     b, w = two_forces(
         f"{{type: MAS005, params: {{m: 1 kg, stops: ideal, xmin: -10 mm, xmax: 10 mm, x0: {x0}}}}}",
@@ -255,6 +248,7 @@ def test_at_rest_on_a_stop_with_no_force_stays_there(end):
     )
     tr = run(b, w, EXP)
     assert np.all(tr["mass.x"] == tr["mass.x"][0])
+    assert np.all(tr["mass.ph"] == (3.0 if end == "lower" else 4.0))
 
 
 def test_leaving_the_upper_stop_against_stiction_slides_in_minus_x():

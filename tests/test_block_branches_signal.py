@@ -139,12 +139,9 @@ def test_table0_time_events_at_value_and_slope_changes():
     assert np.any(np.isclose(sparse, 0.65, rtol=0, atol=1e-15))
 
 
-@pytest.mark.xfail(
-    strict=False,  # a fix is underway (uncommitted at writing): remove the marker when in
-    reason="found by this test: in linear mode the slope also changes at the last row (the "
-    "table's last value is held after it), but TABLE0.time_events leaves x[-1] out",
-)
 def test_table0_linear_has_a_time_event_at_the_last_row():
+    """The slope also changes at the last row (its value is held after it).  Found by this
+    test (time_events left x[-1] out); fixed in 1f6baf7."""
     cls = registry()["TABLE0"]
     tab = (np.array([t for t, _ in ROWS]), np.array([y for _, y in ROWS]))
     assert 0.45 in cls.time_events(1.0, tab, 1.0, 0.0)
@@ -165,15 +162,11 @@ def cyclic(t: float, t0: float, stages) -> float:
     raise AssertionError
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="found by this test: a time event exactly at t_end is not applied before the last "
-    "sample (engine-wide: STEP0 with t0 = t_end also ends on out0), so the last sample is the "
-    "old stage's end value, against the blocks' right-continuity",
-)
 def test_ud00_boundary_at_t_end_is_applied_to_the_last_sample(tmp_path):
     """A stage boundary exactly at t_end = 1 s (0 -> 1 over 1 s, then 5 -> 7): the last sample
-    should be right-continuous, the new stage's start value 5 (not the old stage's end 1)."""
+    is right-continuous, the new stage's start value 5 (not the old stage's end 1).  Found by
+    this test (the engine did not apply a time event at exactly t_end to the last sample, STEP0
+    alike); fixed in 1f6baf7."""
     tr = run(
         tmp_path,
         "  ud: {type: UD00, params: {stages: [[0, 1, 1 s], [5, 7, 1 s]]}}",
