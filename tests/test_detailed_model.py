@@ -8,8 +8,8 @@ pair).  Every expected value below is derived from the model's physics, not from
   ``(x_v^2 + c^2)/c^2 = p1/(ps - p1)``; the two edges' steady jet forces leave a net force
   ``Fn = 2 Cd cos(jet) (A_AT p1 - A_PA (ps - p1))`` on the spool (towards +x_v: the A->T
   leakage sees the larger pressure drop), which the thread holds on its - flank:
-  ``d = -bl/2 - Fn/k``; the rotor holds the thread's torque ``T = r (-Fn) (1/eta_d + eta_b)/2``
-  (the model's blend at w = 0) with a lag ``e = asin(Nr T / k_m) / Nr``, ``x_m - x_r = r e``; the
+  ``d = -bl/2 - Fn/k``; the rotor holds the thread's torque ``T = r (-Fn)`` (the model's
+  blend at w = 0 is lossless) with a lag ``e = asin(Nr T / k_m) / Nr``, ``x_m - x_r = r e``; the
   thread's reaction on the piston moves the balance pressure to ``p1 = p_bal + Fn / A1``.  So the
   hold error is ``x_m - x_p = x_v(p1) - bl/2 - Fn/k + r e`` at both holds (the same flank).
 * steady ramp (the middle of each move, ramp form): the piston moves at ``V = lead f step / 2pi``;
@@ -116,7 +116,7 @@ def hold_prediction(p) -> dict:
         p1 = p["p_bal"] + fn / p["A1"]
     force = -fn
     d = -p["backlash"] / 2 + force / p["k_screw"]
-    e = _lag(r * force * (1 / eta_d + eta_b) / 2, p)
+    e = _lag(r * force, p)  # SCREW0's blend passes the torque r F unchanged at w = 0
     return {"xv": xv, "F": force, "d": d, "e": e, "p1": p1, "error": xv + d + r * e}
 
 

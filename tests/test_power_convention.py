@@ -319,24 +319,9 @@ LOSSLESS = {
 }
 
 
-def _screw_point(inputs, states, modes, params, rng):
-    # The drive/back-drive blend is passive only where |w| >> w_tr (see
-    # test_screw_blend_generates_power_at_low_speed); the probe checks the screw there.
-    w = inputs["w"]
-    inputs["w"] = math.copysign(max(abs(w), 50.0 * params["w_tr"]), w)
-
-
-def _baf01_point(inputs, states, modes, params, rng):
-    # the Couette flow term is balanced only by the film shear it implies (shear: on), see
-    # test_baf01_couette_without_shear_generates_power
-    params["shear"] = 1.0
-
-
 ADJUST = {
     "MAS005": _friction_mass_point,
     "MECMAS21": _friction_mass_point,
-    "SCREW0": _screw_point,
-    "BAF01": _baf01_point,
 }
 
 #: dh/dt of the metering edges: the velocity of the spool relative to the sleeve along ``e``
@@ -514,32 +499,36 @@ def test_probe_catches_a_storage_element_with_a_sign_error(which):
 # ---- what the probe found (documented, the blocks are not changed here) -------------------------
 
 
-def test_screw_blend_generates_power_at_low_speed():
-    """SCREW0 blends drive and back-drive torque over |w| < w_tr with tanh: at w -> 0+ the
-    torque is r F (1/eta_d + eta_b)/2, below the driving torque r F / eta_d, so with
-    eta_b < 2 - 1/eta_d the screw delivers more power to the nut than it receives:
-    P_in - dE/dt = r F w ((1/eta_d + eta_b)/2 - 1) < 0 (hand calculation, eta_d = 1)."""
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_screw_blend_is_passive_at_low_speed(sign):
+    """SCREW0 blends drive and back-drive over |w| < w_tr through a factor that is 1 at w = 0:
+    T = r F (1 + (1/eta_d - 1) max(s, 0) + (1 - eta_b) min(s, 0)), s = sign(rF) tanh(w/w_tr),
+    so the thread's loss P_in - dE/dt = r F w (T/(r F) - 1) >= 0 at every speed (hand
+    calculation; an average of the two efficiencies at w = 0 would generate power there)."""
     cls = registry()["SCREW0"]
-    p = _defaults(cls) | {"eta_d": 1.0, "eta_b": 0.5, "c": 0.0, "k": 1e6}
-    w = 1e-4 * p["w_tr"]  # tanh(w / w_tr) ~ 1e-4: the blend's midpoint
+    eta_d, eta_b = 0.8, 0.5
+    p = _defaults(cls) | {"eta_d": eta_d, "eta_b": eta_b, "c": 0.0, "k": 1e6}
+    w = sign * 0.3 * p["w_tr"]  # inside the blend: driving (w > 0) and back-driven (w < 0)
     vals = evaluate(
         cls, {"w": w, "theta": 0.0, "v": 0.0, "x": 1e-4, "va": 0.0, "xa": 0.0}, {}, {}, p
     )
     net = sum(port_powers(cls, vals)) - ENERGY_RATE["SCREW0"](vals, p)
     r, force = p["lead"] / (2 * math.pi), 1e6 * 1e-4
-    expected = r * force * w * ((1.0 + 0.5) / 2 - 1.0 + math.tanh(1e-4) * 0.5 / 2)
+    s = math.tanh(w / p["w_tr"])
+    factor = 1.0 + (1 / eta_d - 1.0) * max(s, 0.0) + (1.0 - eta_b) * min(s, 0.0)
+    expected = r * force * w * (factor - 1.0)
     assert net == pytest.approx(expected, rel=1e-9)  # measured agreement 1e-15
-    assert net < 0.0
+    assert net > 0.0
 
 
 def test_baf01_couette_without_shear_generates_power():
-    """BAF01 with ``shear: off`` (the default) and no seal friction: the Couette flow
-    pi D c v / 2 is pumped against the pressure difference for free, so the net power into the
-    element is g dp^2 + pi D c v dp / 2 < 0 for v dp < 0 (hand calculation).  With
+    """BAF01 with ``shear: off`` (an option; ``on`` is the default) and no seal friction: the
+    Couette flow pi D c v / 2 is pumped against the pressure difference for free, so the net
+    power into the element is g dp^2 + pi D c v dp / 2 < 0 for v dp < 0 (hand calculation).  With
     ``shear: on`` the film friction mu pi D L / c makes the quadratic form positive
     (1/4 < 1/3 in the discriminant), which the probe checks."""
     cls = registry()["BAF01"]
-    p = _defaults(cls) | {"c": 20e-6}
+    p = _defaults(cls) | {"c": 20e-6, "shear": 0.0}
     dp, v = 1e5, -0.1
     vals = evaluate(cls, {"p1": dp, "p2": 0.0, "v3": v, "x3": 0.0, "F4": 0.0}, {}, {}, p)
     mu = p["rho"] * p["nu"]

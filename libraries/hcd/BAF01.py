@@ -36,7 +36,10 @@ class PistonClearance(Block):
     Assumptions
     -----------
     Laminar flow in a thin annulus (``c << D``), constant viscosity; ``c = 0`` means a sealed
-    piston (no leakage; only the friction ``b``).
+    piston (no leakage; only the friction ``b``).  The Couette flow and the film shear are one
+    effect: with ``shear: on`` (the default) the element dissipates at every state; ``shear:
+    off`` keeps the flow without its drag (for a shear already lumped into ``b``), which with
+    too small a ``b`` pumps fluid for free (``g dp^2 + pi D c v dp / 2 < 0`` for ``v dp < 0``).
 
     Example
     -------
@@ -95,8 +98,8 @@ class PistonClearance(Block):
         Param(
             "shear",
             "",
-            "off",
-            "add the film shear mu pi D L / c to b",
+            "on",
+            "add the film shear mu pi D L / c to b (off: not passive with c > 0)",
             kind="choice",
             choices=SWITCH,
         ),

@@ -29,7 +29,9 @@ class ScrewNut(Block):
                              F >= 0 on the + flank, F <= 0 on the - flank; 0 in the gap)
     T   = r F / eta_d   when the screw drives the nut (r F w > 0)
         = r F eta_b     when the nut drives the screw (r F w < 0)
-    blended as  T = r F (1/eta_d + eta_b)/2 + |r F| tanh(w / w_tr) (1/eta_d - eta_b)/2.
+    blended as  T = r F (1 + (1/eta_d - 1) max(s, 0) + (1 - eta_b) min(s, 0)),
+                s = sign(r F) tanh(w / w_tr)   (lossless at w = 0: the thread's loss
+                T w - r F w = r F w (...) >= 0 at every speed, never a power source)
     Fa  = F                     (the contact force on the screw's axial side, port 3)
 
     With ``friction = coefficient`` the efficiencies follow from the thread geometry:
@@ -193,5 +195,8 @@ class ScrewNut(Block):
             inv_d = 1.0 / eta_d
             back = eta_b
         rf = r * force
-        torque = rf * 0.5 * (inv_d + back) + abs(rf) * math.tanh(w / w_tr) * 0.5 * (inv_d - back)
+        # s > 0: the screw drives the nut, s < 0: the nut drives the screw; the factor passes
+        # through 1 (no loss) at w = 0, so the blend never delivers more power than it takes
+        s = math.tanh(w / w_tr) if rf >= 0.0 else -math.tanh(w / w_tr)
+        torque = rf * (1.0 + (inv_d - 1.0) * max(s, 0.0) + (1.0 - back) * min(s, 0.0))
         return (torque, force, force, d, r * theta)
