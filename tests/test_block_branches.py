@@ -24,27 +24,7 @@ import math
 
 import numpy as np
 import pytest
-
-import blockflow
-
-G = 9.80665
-
-
-def run(blocks: str, connections: str, experiment: str, overrides=None) -> blockflow.Trace:
-    text = (
-        "blockflow: 1\nname: t\nblocks:\n"
-        + blocks
-        + "connections:\n"
-        + connections
-        + "experiment:\n"
-        + experiment
-    )
-    return blockflow.simulate(
-        blockflow.compile_diagram(
-            blockflow.diagram_from_text(text, "branches.yaml", overrides=overrides)
-        )
-    )
-
+from test_mechanical_blocks import G, run  # one diagram-from-parts helper for the tier
 
 # ---- MAS002: inclination ----------------------------------------------------------------------
 

@@ -12,25 +12,7 @@ import math
 
 import numpy as np
 import pytest
-
-import blockflow
-
-
-def run(blocks: str, connections: str, experiment: str, overrides=None) -> blockflow.Trace:
-    text = (
-        "blockflow: 1\nname: t\nblocks:\n"
-        + blocks
-        + "connections:\n"
-        + connections
-        + "experiment:\n"
-        + experiment
-    )
-    return blockflow.simulate(
-        blockflow.compile_diagram(
-            blockflow.diagram_from_text(text, "friction.yaml", overrides=overrides)
-        )
-    )
-
+from test_mechanical_blocks import run  # one diagram-from-parts helper for the tier
 
 EXP = "  t_end: 1 s\n  print_interval: 1 ms\n  rtol: 1e-10\n"
 
