@@ -320,17 +320,7 @@ def _odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
     except SimulationError:
         raise
     except Exception as exc:  # a block raised inside the integration
-        located = model.raised_in(exc)
-        if located is not None:
-            raise located from exc
-        raise _solver_failure(
-            model,
-            exp,
-            ta,
-            y,
-            atol,
-            f"LSODA failed after t = {ta:.9g} s: {type(exc).__name__}: {exc}",
-        ) from exc
+        raise _raised(model, exp, ta, y, atol, exc, f"LSODA failed after t = {ta:.9g} s") from exc
     if info["message"] != "Integration successful.":
         # the last output reached: odeint's rows after the failure are not results
         reached = np.nonzero(np.asarray(info["tcur"]) >= ts[1:] * (1 - 1e-15))[0]
@@ -444,6 +434,15 @@ def _final_state(sol, t, tb, model, exp, y, atol, stats):
     stats.rhs_evaluations += end.nfev
     stats.jacobians += int(end.njev)
     return np.asarray(end.y, dtype=float)[:, -1].copy()
+
+
+def _raised(model, exp, t, y, atol, exc: Exception, what: str) -> SimulationError:
+    """An exception from inside an integration as a located error: the block that raised it
+    where the traceback names one, else the solver's failure at ``t``."""
+    located = model.raised_in(exc)
+    if located is not None:
+        return located
+    return _solver_failure(model, exp, t, y, atol, f"{what}: {type(exc).__name__}: {exc}")
 
 
 def _check_finite(model: Model, ts: np.ndarray, ys: np.ndarray) -> None:
@@ -592,16 +591,8 @@ def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
     except SimulationError:
         raise
     except Exception as exc:  # the solver's set-up (first step size) or a block at ta
-        located = model.raised_in(exc)
-        if located is not None:
-            raise located from exc
-        raise _solver_failure(
-            model,
-            exp,
-            ta,
-            y,
-            atol,
-            f"{exp.solver} failed at t = {ta:.9g} s: {type(exc).__name__}: {exc}",
+        raise _raised(
+            model, exp, ta, y, atol, exc, f"{exp.solver} failed at t = {ta:.9g} s"
         ) from exc
     stats.steps += budget.steps
     _as_arrays(sol, np.size(y))
