@@ -21,7 +21,7 @@ import yaml
 from every_block import SCENARIOS, T_END, library_codes, located_problems, run_case
 
 import blockflow.registry
-from blockflow import SimulationError, compile_diagram, load_diagram, simulate, solve
+from blockflow import SimulationError, compile_diagram, integrators, load_diagram, simulate
 from blockflow.block import Block, In, Out, Port, State
 from blockflow.diagram import SOLVERS, Experiment
 from blockflow.errors import BlockflowError
@@ -209,7 +209,7 @@ def test_a_huge_t_end_runs_or_is_a_located_error(solver, tmp_path, monkeypatch):
     still needed are 10x the budget, naming the fastest state; the fixed-step ones diverge
     (h = 1e298 s) and name the block.  The budget is lowered to 1e4 here (BDF's steps there
     cost ~1 ms); ``..._at_the_default_budget`` (slow) runs BDF with the real one."""
-    monkeypatch.setattr(solve, "MAX_STEPS_BETWEEN_SAMPLES", 10_000)
+    monkeypatch.setattr(integrators, "MAX_STEPS_BETWEEN_SAMPLES", 10_000)
     _huge_t_end(solver, tmp_path)
 
 
@@ -407,7 +407,7 @@ def test_a_long_explicit_run_within_the_step_budget_is_not_cut_short(tmp_path):
     budget, so the early estimate (taken after 2000 steps) must let it run."""
     tr = _run_file(tmp_path, _lag("rk45", t_end="100 s", dt="100 s"))
     assert tr.t[-1] == 100.0 and abs(tr["lag.y"][-1] - 1.0) < 1e-5
-    assert 2000 < tr.stats["steps"] < solve.MAX_STEPS_BETWEEN_SAMPLES
+    assert 2000 < tr.stats["steps"] < integrators.MAX_STEPS_BETWEEN_SAMPLES
 
 
 # ---- a state event just before a time event (found while counting steps) -----------------------

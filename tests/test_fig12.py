@@ -156,7 +156,7 @@ def test_a_segment_of_an_ulp_is_one_euler_step(solver):
     1.5999999999999999 s, STEPPER its move at 1.0 + 0.6 = 1.6 s): a segment an ulp long made
     LSODA fail ("illegal input") and solve_ivp crash.  Events a round-off apart are merged into
     one instant (test_solver.py); an event an ulp after t_start still leaves such a segment,
-    which ``solve._tiny_segment`` takes as one Euler step."""
+    which ``integrators.tiny_segment`` takes as one Euler step."""
     text = EVENT_AN_ULP_AFTER_THE_START.format(solver=solver)
     model = compile_diagram(diagram_from_text(text, "t.yaml"))
     assert 0 < model.time_events[0][0] - 1.6 < 1e-15  # the case exists
