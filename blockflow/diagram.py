@@ -3,7 +3,6 @@ experiment, kept outputs.  Every problem is collected before one ``DiagramError`
 
 from __future__ import annotations
 
-import math
 import re
 import unicodedata
 from dataclasses import dataclass, field
@@ -14,10 +13,10 @@ import pint
 
 from .block import Block
 from .errors import BlockflowError, Location, ProblemList, suggest
+from .experiment import Experiment, parse_experiment
 from .loader import Node, load_file, load_yaml
-from .params import block_params, follows_failed, resolve_fluid, resolve_globals
+from .params import block_params, resolve_fluid, resolve_globals
 from .registry import registry
-from .units import UnitProblem, parse_si
 
 FORMAT_VERSIONS = (1,)
 TOP_KEYS = (
@@ -33,28 +32,12 @@ TOP_KEYS = (
     "views",
     "sweep",
 )
-SOLVERS = ("lsoda", "bdf", "radau", "rk45", "dop853", "euler", "rk4")
-EXPERIMENT_KEYS = (
-    "t_start",
-    "t_end",
-    "print_interval",
-    "solver",
-    "rtol",
-    "atol",
-    "max_step",
-    "step",
-    "cautious",
-)
 _CONNECTION = re.compile(
     r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z0-9_]+)\s*->\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z0-9_]+)\s*$"
 )
 _ID = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 MAX_BLOCKS = 10_000
-MAX_SAMPLES = 10**8  # (t_end - t_start) / print_interval
-MAX_STEPS = 10**10  # (t_end - t_start) / step or max_step
 MAX_NAME_CHARS = 200
-TRUE_WORDS = ("true", "yes", "on")
-FALSE_WORDS = ("false", "no", "off")
 
 
 @dataclass
@@ -73,18 +56,6 @@ class Connection:
     b: tuple[str, str]
     loc: Location
     text: str
-
-
-@dataclass
-class Experiment:
-    t_end: float
-    print_interval: float
-    t_start: float = 0.0
-    solver: str = "lsoda"
-    rtol: float = 1e-6
-    atol: float | dict[str, float] | None = None
-    max_step: float = math.inf
-    step: float | None = None  # fixed-step solvers
 
 
 @dataclass
@@ -172,7 +143,7 @@ def diagram_from_node(root: Node, file: str, overrides: dict[str, str]) -> Diagr
         top.get("blocks"), gq, fluid, block_overrides, problems, root.loc, Path(file).parent
     )
     connections = _connections(top.get("connections"), problems)
-    experiment = _experiment(top.get("experiment"), gq, block_overrides, problems, root.loc)
+    experiment = parse_experiment(top.get("experiment"), gq, block_overrides, problems, root.loc)
     outputs = _outputs(top.get("outputs"), problems)
     diagram = Diagram(
         name=_text(top.get("name"), "name", problems) or Path(file).stem,
@@ -431,237 +402,6 @@ def _connections(node: Node | None, problems: ProblemList) -> list[Connection]:
             continue
         out.append(Connection((m[1], m[2]), (m[3], m[4]), item.loc, str(item.value).strip()))
     return out
-
-
-def _experiment(
-    node: Node | None,
-    gq: dict,
-    overrides: dict[str, str],
-    problems: ProblemList,
-    root_loc: Location,
-) -> Experiment:
-    given: dict[str, tuple[Any, Location]] = {}
-    if node is not None and node.is_map:
-        for k, v in node.value.items():
-            given[k] = (v.value if not v.is_map else v, v.loc)
-            if k not in EXPERIMENT_KEYS:
-                problems.add(
-                    "experiment.unknown-key",
-                    f"experiment key {k!r}",
-                    "unknown setting",
-                    location=node.key_locs[k],
-                    expected=", ".join(EXPERIMENT_KEYS),
-                    got=k,
-                    hint=suggest(k, EXPERIMENT_KEYS),
-                )
-    elif node is not None:
-        problems.add(
-            "experiment.not-mapping",
-            "experiment",
-            "must be a mapping",
-            location=node.loc,
-            expected="t_end, print_interval, solver, ...",
-            got=repr(node.plain()),
-        )
-    for k, v in overrides.items():
-        if k.startswith("experiment."):
-            key = k.split(".", 1)[1]
-            if key not in EXPERIMENT_KEYS:
-                problems.add(
-                    "experiment.unknown-key",
-                    f"--set {k}",
-                    "unknown experiment setting",
-                    location=Location("--set"),
-                    expected=", ".join(EXPERIMENT_KEYS),
-                    got=key,
-                    hint=suggest(key, EXPERIMENT_KEYS),
-                )
-                continue
-            given[key] = (v, Location("--set"))
-    loc = node.loc if node is not None else root_loc
-
-    def time(key: str, default: float | None) -> float | None:
-        if key not in given:
-            if default is None:
-                problems.add(
-                    "experiment.missing",
-                    f"experiment.{key}",
-                    "required setting missing",
-                    location=loc,
-                    expected=f"{key}: <time> (e.g. 2 s)",
-                    got="nothing",
-                )
-            return default
-        value, vloc = given[key]
-        try:
-            x = parse_si(value, "s", gq)
-        except UnitProblem as exc:
-            if follows_failed(value, problems):
-                return default
-            problems.add(
-                "experiment.bad-value",
-                f"experiment.{key}",
-                str(exc),
-                location=vloc,
-                expected=exc.expected or "a time",
-                got=exc.got or repr(value),
-            )
-            return default
-        return x
-
-    exp = Experiment(t_end=1.0, print_interval=1e-3)
-    t_end = time("t_end", None)
-    t_start = time("t_start", 0.0) or 0.0
-    dt = time("print_interval", None)
-    for key, val in (("t_end", t_end), ("print_interval", dt)):
-        if val is not None and not val > (t_start if key == "t_end" else 0.0):
-            problems.add(
-                "experiment.not-positive",
-                f"experiment.{key}",
-                "must be positive" if key == "print_interval" else "must be after t_start",
-                location=given[key][1],
-                expected=f"> {t_start if key == 't_end' else 0:g} s",
-                got=f"{val:g} s",
-            )
-    exp.t_start = t_start
-    exp.t_end = t_end if t_end is not None else 1.0
-    exp.print_interval = dt if dt is not None else 1e-3
-    if "solver" in given:
-        s = (
-            given["solver"][0].lower()
-            if isinstance(given["solver"][0], str)
-            else repr(given["solver"][0])
-        )
-        if s not in SOLVERS:
-            problems.add(
-                "experiment.bad-solver",
-                "experiment.solver",
-                "unknown solver",
-                location=given["solver"][1],
-                expected=" | ".join(SOLVERS),
-                got=repr(given["solver"][0]),
-                hint=suggest(s, SOLVERS),
-            )
-        else:
-            exp.solver = s
-
-    def positive(value: Any, what: str, vloc: Location, key: str) -> float | None:
-        """A finite positive plain number (YAML number or numeric text), or None + problem."""
-        x: float | None = None
-        if not isinstance(value, bool) and isinstance(value, int | float | str):
-            try:
-                x = float(value)
-            except (ValueError, OverflowError):
-                x = None
-        if x is None or not math.isfinite(x) or not x > 0:
-            problems.add(
-                "experiment.bad-value",
-                f"experiment.{key}",
-                f"must be a finite positive number{what}",
-                location=vloc,
-                expected="e.g. 1e-6",
-                got=repr(value)[:60] if not isinstance(value, Node) else "a mapping",
-            )
-            return None
-        return x
-
-    if "rtol" in given:
-        r = positive(given["rtol"][0], " below 1", given["rtol"][1], "rtol")
-        if r is not None and r >= 1:
-            problems.add(
-                "experiment.bad-value",
-                "experiment.rtol",
-                "must be a finite positive number below 1",
-                location=given["rtol"][1],
-                expected="e.g. 1e-6",
-                got=repr(given["rtol"][0]),
-            )
-        elif r is not None:
-            exp.rtol = r
-    if "atol" in given:
-        raw, aloc = given["atol"]
-        if isinstance(raw, Node):
-            exp.atol = {}
-            for var, vnode in raw.value.items():
-                a = positive(vnode.value, " (the state's SI unit)", vnode.loc, f"atol.{var}")
-                if a is not None:
-                    exp.atol[var] = a
-        elif isinstance(raw, list):
-            problems.add(
-                "experiment.bad-value",
-                "experiment.atol",
-                "must be a number or a mapping",
-                location=aloc,
-                expected="a number, or {block.state: number}",
-                got="a list",
-            )
-        else:
-            a = positive(raw, "", aloc, "atol")
-            if a is not None:
-                exp.atol = a
-    ms = time("max_step", math.inf)
-    if "max_step" in given and ms is not None and not ms > 0:
-        problems.add(
-            "experiment.not-positive",
-            "experiment.max_step",
-            "must be positive",
-            location=given["max_step"][1],
-            expected="> 0 s",
-            got=f"{ms:g} s",
-        )
-        ms = math.inf
-    exp.max_step = ms if ms is not None else math.inf
-    if "cautious" in given:
-        raw, cloc = given["cautious"]
-        word = raw.strip().lower() if isinstance(raw, str) else None
-        if isinstance(raw, bool) or word in TRUE_WORDS + FALSE_WORDS:
-            if raw is True or word in TRUE_WORDS:
-                exp.max_step = min(exp.max_step, exp.print_interval)
-        else:
-            problems.add(
-                "experiment.bad-value",
-                "experiment.cautious",
-                "must be true or false",
-                location=cloc,
-                expected="true | false",
-                got=repr(raw)[:60] if not isinstance(raw, Node) else "a mapping",
-            )
-    if t_end is not None and dt is not None and dt > 0 and t_end > t_start:
-        samples = (t_end - t_start) / dt
-        if not samples <= MAX_SAMPLES:
-            problems.add(
-                "experiment.too-many-samples",
-                "experiment.print_interval",
-                f"the run would record {samples:.3g} samples",
-                location=given["print_interval"][1],
-                expected=f"at most {MAX_SAMPLES:.0e} samples ((t_end - t_start) / print_interval)",
-                got=f"{samples:.3g}",
-                hint="a longer print_interval or a shorter run",
-            )
-    exp.step = time("step", None) if "step" in given else None
-    if exp.solver in ("euler", "rk4") and exp.step is None:
-        exp.step = exp.print_interval / 10
-    if exp.step is not None and not exp.step > 0 and "step" in given:
-        problems.add(
-            "experiment.not-positive",
-            "experiment.step",
-            "must be positive",
-            location=given["step"][1],
-            expected="> 0 s",
-            got=f"{exp.step:g} s",
-        )
-    span = exp.t_end - exp.t_start
-    for key, h in (("step", exp.step), ("max_step", exp.max_step)):
-        if key in given and h is not None and h > 0 and span > 0 and not span / h <= MAX_STEPS:
-            problems.add(
-                "experiment.too-many-steps",
-                f"experiment.{key}",
-                f"the run would take at least {span / h:.3g} steps",
-                location=given[key][1],
-                expected=f"at most {MAX_STEPS:.0e} steps ((t_end - t_start) / {key})",
-                got=f"{h:g} s",
-            )
-    return exp
 
 
 def _outputs(node: Node | None, problems: ProblemList) -> list[tuple[str, Location]] | None:

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .diagram import Experiment
 from .errors import BlockflowError, SimulationError
+from .experiment import Experiment
 from .integrators import (
     TINY_SEGMENT_ULPS,
     crossed,

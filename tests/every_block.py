@@ -30,9 +30,10 @@ from pathlib import Path
 import yaml
 
 from blockflow.block import Block, In, Port
-from blockflow.diagram import SOLVERS, load_diagram
+from blockflow.diagram import load_diagram
 from blockflow.domains import DOMAINS
 from blockflow.errors import BlockflowError, SimulationError
+from blockflow.experiment import SOLVERS
 from blockflow.model import compile_diagram
 from blockflow.registry import registry
 from blockflow.solve import simulate

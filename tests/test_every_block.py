@@ -23,8 +23,8 @@ from every_block import SCENARIOS, T_END, library_codes, located_problems, run_c
 import blockflow.registry
 from blockflow import SimulationError, compile_diagram, integrators, load_diagram, simulate
 from blockflow.block import Block, In, Out, Port, State
-from blockflow.diagram import SOLVERS, Experiment
 from blockflow.errors import BlockflowError
+from blockflow.experiment import SOLVERS, Experiment
 from blockflow.registry import registry
 
 CODES = library_codes()
