@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from paper_reference import (  # noqa: E402
     FIG11,
+    REFERENCE,
     ROOT,
     on_grid,
     reference_module,
@@ -55,6 +56,13 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--detailed", action="store_true", help="also time the detailed model")
     a = ap.parse_args()
+    if not REFERENCE.is_file():
+        print(
+            f"{REFERENCE} not found: this benchmark times blockflow against the shared "
+            "hand-written reference model, which a plain clone does not have",
+            file=sys.stderr,
+        )
+        return 2
     dc = reference_module()
     print(
         f"case: ps={CASE[0]}, pL={CASE[1]}, f={CASE[2]}; LSODA rtol 1e-8; "
