@@ -148,6 +148,14 @@ def expected_names(model: Any) -> list[str]:
     return list(dict.fromkeys(names))
 
 
+def _check_views(d: Any, names: Sequence[str]) -> None:
+    """The diagram's ``views:`` section against the names a run records (a DiagramError)."""
+    if d.views is not None:
+        from .rerun_export import parse_views
+
+        parse_views(d.views, names)
+
+
 def _check_show(show: Sequence[str] | None, names: Sequence[str]) -> None:
     from .errors import suggest
 
@@ -198,10 +206,7 @@ def _run(a: argparse.Namespace) -> int:
     check_trace_size(model, max_values)
     names = expected_names(model)
     _check_show(a.show, names)
-    if (rrd or a.spawn) and d.views is not None:
-        from .rerun_export import parse_views
-
-        parse_views(d.views, names)  # bad views before the run, not after it
+    _check_views(d, names)  # bad views before the run (with or without --rrd), not after it
     t0 = time.perf_counter()
     trace = simulate(model)
     wall = time.perf_counter() - t0
@@ -242,6 +247,7 @@ def _check(a: argparse.Namespace) -> int:
     d = load_diagram(_diagram_file(a.diagram), parse_sets(a.set))
     m = compile_diagram(d)
     check_trace_size(m, max_values)
+    _check_views(d, expected_names(m))
     samples, values = trace_size(m)
     counts = [
         (len(d.instances), "block"),

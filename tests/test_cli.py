@@ -73,6 +73,16 @@ def test_run_show_unknown_variable_is_a_clean_error(lag_file, capsys):
     assert "Traceback" not in err and "'lag.yy'" in err and "'lag.y'" in err
 
 
+@pytest.mark.parametrize("views", ["5", "[{title: lag, variables: [lag.yy]}]"])
+@pytest.mark.parametrize("command", ["check", "run"])
+def test_bad_views_are_located_errors_without_rrd_too(tmp_path, capsys, command, views):
+    path = tmp_path / "views.yaml"
+    path.write_text(LAG + f"views: {views}\n")
+    assert main([command, str(path)]) == 1
+    err = capsys.readouterr().err
+    assert f"{path}:11:" in err and "views" in err and "Traceback" not in err
+
+
 def test_check_reports_the_structure(lag_file, capsys):
     assert main(["check", str(lag_file)]) == 0
     out = capsys.readouterr().out
