@@ -248,6 +248,10 @@ def _check(a: argparse.Namespace) -> int:
     m = compile_diagram(d)
     check_trace_size(m, max_values)
     _check_views(d, expected_names(m))
+    if d.sweep is not None:  # the diagram's own sweep: section, located like the rest
+        from .sweep import sweep_specs
+
+        sweep_specs(d.sweep, d.file)
     samples, values = trace_size(m)
     counts = [
         (len(d.instances), "block"),

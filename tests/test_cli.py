@@ -83,6 +83,14 @@ def test_bad_views_are_located_errors_without_rrd_too(tmp_path, capsys, command,
     assert f"{path}:11:" in err and "views" in err and "Traceback" not in err
 
 
+def test_check_locates_a_bad_sweep_section_of_the_diagram(tmp_path, capsys):
+    path = tmp_path / "sweep.yaml"
+    path.write_text(LAG + "sweep: {mdoe: zip, values: {tau: [1 ms, 2 ms]}}\n")
+    assert main(["check", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert f"{path}:11:" in err and "'mode'" in err and "Traceback" not in err
+
+
 def test_check_reports_the_structure(lag_file, capsys):
     assert main(["check", str(lag_file)]) == 0
     out = capsys.readouterr().out
