@@ -25,6 +25,8 @@ MAX_TRACE_VALUES = 10**8
 TRACE_SUFFIXES = (".npz", ".csv")
 #: the date every NPZ member carries (zip's earliest): identical runs give identical bytes
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
+#: the NPZ layout ``to_npz`` writes (1: arrays ``v0..vN``; 2: one array per variable name)
+NPZ_FORMAT = 2
 
 
 @dataclass
@@ -70,14 +72,58 @@ class Trace:
         """Values at ``times``: exact at recorded instants, linear in between."""
         return np.interp(times, self.t, self.values[name])
 
+    # ---- display ---------------------------------------------------------------------------
+    def __repr__(self) -> str:
+        span = f"t = {self.t[0]:g} .. {self.t[-1]:g} s" if len(self.t) else "no samples"
+        name = self.name if len(self.name) <= 60 else self.name[:57] + "..."
+        state = "ok" if self.status == 0 else f"status {self.status}"
+        n = len(self.values)
+        return (
+            f"<Trace {name!r}: {span}, {len(self.t)} samples, "
+            f"{n} variable{'' if n == 1 else 's'}, {state}>"
+        )
+
+    def _repr_html_(self) -> str:
+        """A notebook table: variable, unit, final value (no arrays)."""
+        from html import escape
+
+        rows = "".join(
+            f"<tr><td>{escape(n)}</td><td>{escape(self.units.get(n, ''))}</td>"
+            f"<td>{float(v[-1]) if len(v) else float('nan'):.6g}</td></tr>"
+            for n, v in self.values.items()
+        )
+        return (
+            f"<p>{escape(repr(self))}</p><table><thead><tr><th>variable</th><th>unit</th>"
+            f"<th>final value</th></tr></thead><tbody>{rows}</tbody></table>"
+        )
+
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame``: one column per variable, indexed by ``t`` (named
+        ``'t [s]'``); the units in ``df.attrs['units']``.  Needs pandas (not a dependency)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise BlockflowError(
+                "Trace.to_pandas needs pandas, which is not installed: pip install pandas"
+            ) from None
+        df = pd.DataFrame(dict(self.values), index=pd.Index(self.t, name="t [s]"))
+        df.attrs["units"] = dict(self.units)
+        df.attrs["name"] = self.name
+        return df
+
     # ---- export ----------------------------------------------------------------------------
-    def to_npz(self, path: str | Path, *, wall_time: bool = False) -> None:
-        """NPZ (numpy's ``savez`` layout, readable by ``np.load``), written atomically, with
-        fixed member dates; ``stats['wall_time']`` only when asked for (it varies run to run)."""
+    def to_npz(self, path: str | Path, *, wall_time: bool = False, compress: bool = True) -> None:
+        """NPZ readable by ``np.load`` alone: ``t`` and one array per variable under its own
+        name (``np.load(path)['piston.x']``), and ``meta``, a string array holding JSON (name,
+        units, diagram, parameters, stats, status, message, names: ``json.loads(str(f['meta']))``).
+        Deflate-compressed as ``np.savez_compressed`` (``compress=False``: stored), written
+        atomically, with fixed member dates: identical runs give identical bytes.
+        ``stats['wall_time']`` only when asked for (it varies run to run)."""
         stats = dict(self.stats)
         if not wall_time:
             stats.pop("wall_time", None)
         meta = {
+            "format": NPZ_FORMAT,
             "name": self.name,
             "units": self.units,
             "diagram": self.diagram,
@@ -87,12 +133,17 @@ class Trace:
             "message": self.message,
             "names": self.names,
         }
+        reserved = [n for n in self.names if n in ("t", "meta")]
+        if reserved:
+            raise BlockflowError(f"variable name {reserved[0]!r} is reserved in an NPZ file")
         arrays = {"t": self.t, "meta": np.array(json.dumps(meta, default=str))}
-        arrays.update({f"v{k}": v for k, v in enumerate(self.values.values())})
-        with atomic_output(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED) as zf:
+        arrays.update(self.values)
+        method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+        with atomic_output(path) as tmp, zipfile.ZipFile(tmp, "w", method) as zf:
             for key, val in arrays.items():
                 info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_EPOCH)
                 info.external_attr = 0o644 << 16
+                info.compress_type = method
                 with zf.open(info, "w", force_zip64=True) as fh:
                     np.lib.format.write_array(fh, np.asanyarray(val), allow_pickle=False)
 
@@ -125,12 +176,23 @@ class Trace:
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
+        """Read a result written by :meth:`save`.
+
+        ``.csv``: the header's ``name [unit]`` columns (time first); no metadata, the name is
+        the file's stem.  ``.npz``: this version's layout (one array per variable under its own
+        name, ``meta`` JSON with ``"format": 2``) and the first one (arrays ``v0 .. vN`` in the
+        order of ``meta['names']``), with units, diagram, parameters, stats, status and
+        message.  Arrays come back exactly as written (bit for bit); no pickle is ever read.
+        """
         path = Path(path)
         if path.suffix == ".csv":
             return cls._load_csv(path)
         with np.load(path, allow_pickle=False) as f:
             meta = json.loads(str(f["meta"]))
-            values = {n: f[f"v{k}"] for k, n in enumerate(meta["names"])}
+            if meta.get("format", 1) >= 2:
+                values = {n: f[n] for n in meta["names"]}
+            else:  # format 1: v0..vN
+                values = {n: f[f"v{k}"] for k, n in enumerate(meta["names"])}
             return cls(
                 f["t"],
                 values,

@@ -244,7 +244,7 @@ def test_npz_is_numpy_readable_with_fixed_member_dates(lag_file, tmp_path):
     assert main(["run", str(lag_file), "-o", str(out)]) == 0
     with zipfile.ZipFile(out) as zf:
         assert {i.date_time for i in zf.infolist()} == {(1980, 1, 1, 0, 0, 0)}
-        assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_STORED}
+        assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_DEFLATED}
     with np.load(out, allow_pickle=False) as f:  # numpy's own reader, no pickle
         assert np.array_equal(f["t"], blockflow.run(lag_file).t)
     assert "wall_time" not in Trace.load(out).stats
