@@ -7,14 +7,42 @@ trace["piston.x"], trace.units["piston.x"]
 
 from __future__ import annotations
 
-from pathlib import Path
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from .block import Block, In, Internal, Mode, Out, Param, Port, State
-from .diagram import Diagram, diagram_from_text, load_diagram
 from .errors import BlockDefinitionError, BlockflowError, DiagramError, SimulationError
-from .model import Model, compile_diagram
-from .solve import simulate
-from .trace import MAX_TRACE_VALUES, Trace, check_trace_size
+from .trace import MAX_TRACE_VALUES, Trace, check_trace_size  # numpy, no more
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from .block import Block, In, Internal, Mode, Out, Param, Port, State
+    from .diagram import Diagram, diagram_from_text, load_diagram
+    from .model import Model, compile_diagram
+    from .solve import simulate
+
+#: public names loaded on first use (``import blockflow`` and the CLI start without scipy, pint,
+#: networkx): name -> the submodule that defines it
+_LAZY = {
+    **dict.fromkeys(("Block", "In", "Internal", "Mode", "Out", "Param", "Port", "State"), "block"),
+    **dict.fromkeys(("Diagram", "diagram_from_text", "load_diagram"), "diagram"),
+    **dict.fromkeys(("Model", "compile_diagram"), "model"),
+    "simulate": "solve",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __version__ = "0.1.0"
 
@@ -52,6 +80,10 @@ def run(
 
     A run whose trace would hold more than ``max_values`` values (samples x recorded variables;
     default ``blockflow.trace.MAX_TRACE_VALUES``, None: no limit) is refused before it starts."""
+    from .diagram import Diagram, load_diagram
+    from .model import compile_diagram
+    from .solve import simulate
+
     d = diagram if isinstance(diagram, Diagram) else load_diagram(diagram, overrides)
     model = compile_diagram(d)
     check_trace_size(model, max_values)
