@@ -10,8 +10,10 @@ from __future__ import annotations
 import functools
 import math
 import numbers
+import os
 import re
 import tokenize
+from pathlib import Path
 from typing import Any
 
 import pint
@@ -27,9 +29,34 @@ MAX_NESTING = 32
 MAX_UNIT_EXPONENT = 64.0
 
 
+def cache_folder() -> Path | None:
+    """Where pint keeps its parsed unit definitions between runs (building the registry from
+    the text takes ~0.2 s, loading it ~0.02 s): ``$XDG_CACHE_HOME/blockflow/pint-<version>``,
+    by default ``~/.cache/blockflow/...``; None (no cache) when that folder cannot be made or
+    written."""
+    try:
+        base = os.environ.get("XDG_CACHE_HOME", "")
+        root = Path(base) if os.path.isabs(base) else Path.home() / ".cache"
+        folder = root / "blockflow" / f"pint-{pint.__version__}"
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder if os.access(folder, os.W_OK | os.X_OK) else None
+    except (OSError, RuntimeError, ValueError):  # RuntimeError: no home folder
+        return None
+
+
 @functools.cache
 def registry() -> pint.UnitRegistry:
-    ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+    folder = cache_folder()
+    try:
+        ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=folder)
+    except Exception:  # noqa: BLE001 - a damaged or half-written cache: rebuild it once
+        try:
+            for f in folder.glob("*.*") if folder else ():  # the folder holds pint's files only
+                if f.suffix in (".json", ".pickle"):
+                    f.unlink(missing_ok=True)
+            ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=folder)
+        except Exception:  # noqa: BLE001 - still failing: no cache
+            ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
     # hydraulic engineers write these; pint lacks or spells them differently
     ureg.define("lpm = liter / minute = Lpm")
     ureg.define("cc = centimeter ** 3")
