@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import builtins
 import functools
+import linecache
 import math
 import re
 import traceback
@@ -240,6 +241,8 @@ def compile_diagram(d: Diagram, inline: bool = True) -> Model:
     namespace["M"] = model_modes
     namespace["_nonfinite"] = None
     source_name = f"<blockflow model {d.name}>"
+    # a traceback through the generated code (--debug) shows its lines
+    linecache.cache[source_name] = (len(source), None, source.splitlines(True), source_name)
     exec(compile(source, source_name, "exec"), namespace)  # noqa: S102 - generated from declarations
     t_events = []
     for inst in d.instances.values():
