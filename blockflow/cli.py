@@ -241,9 +241,10 @@ def _run(a: argparse.Namespace) -> int:
 @command("check")
 def _check(a: argparse.Namespace) -> int:
     from . import compile_diagram, load_diagram
-    from .trace import check_trace_size, trace_size
+    from .trace import check_output, check_trace_size, trace_size
 
     max_values = _max(a.max_values, "--max-values")
+    emit = check_output(a.emit, (".py",), option="--emit")
     d = load_diagram(_diagram_file(a.diagram), parse_sets(a.set))
     m = compile_diagram(d)
     check_trace_size(m, max_values)
@@ -252,6 +253,8 @@ def _check(a: argparse.Namespace) -> int:
         from .sweep import sweep_specs
 
         sweep_specs(d.sweep, d.file)
+    if emit is not None:
+        _emit(m, emit, input_files(d))
     samples, values = trace_size(m)
     counts = [
         (len(d.instances), "block"),
@@ -262,6 +265,33 @@ def _check(a: argparse.Namespace) -> int:
     ]
     text = ", ".join(f"{n} {what}{'' if n == 1 else 's'}" for n, what in counts)
     say(f"{escape(a.diagram)}: ok ({text}; trace ~{samples:.3g} samples, {values:.3g} values)")
+    return 0
+
+
+def _emit(model: Any, out: Path, inputs: list[Path]) -> None:
+    """``check --emit FILE``: the generated model code as a Python module."""
+    from .info import emit_module
+    from .trace import atomic_output, same_as
+
+    same_as(out, inputs, "--emit")
+    text, missing = emit_module(model)
+    with atomic_output(out) as tmp:
+        Path(tmp).write_text(text, encoding="utf-8")
+    say(f"wrote {escape(str(out))}")
+    if missing:
+        say(f"note: {len(missing)} values not written as source: {', '.join(missing)}")
+
+
+@command("info")
+def _info(a: argparse.Namespace) -> int:
+    import json
+
+    from . import load_diagram
+    from .info import diagram_info, info_text
+
+    sets = parse_sets(a.set)
+    info = diagram_info(load_diagram(_diagram_file(a.diagram), sets), sets)
+    say(json.dumps(info, indent=1, allow_nan=False) if a.json else escape(info_text(info), True))
     return 0
 
 
@@ -325,6 +355,7 @@ def _sweep(a: argparse.Namespace) -> int:
     specs = sweep_specs(
         load_file(source).get("sweep"), source, max_runs=max_runs if max_runs else 2**63
     )
+    specs = _with_sets(specs, parse_sets(a.set))
     files = run_files(specs)
     from .diagram import load_diagram
 
@@ -371,6 +402,27 @@ def _sweep(a: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("blockflow")
+    except PackageNotFoundError:  # a source tree that is not installed
+        from . import __version__
+
+        return f"{__version__} (not installed)"
+
+
+def _with_sets(specs: list[Any], sets: dict[str, str]) -> list[Any]:
+    """``sweep --set``: the overrides added to every run; a name the sweep varies is refused."""
+    from dataclasses import replace
+
+    for name in sets:
+        if any(name in s.overrides for s in specs):
+            raise BlockflowError(f"--set {name}: the sweep varies it; remove one of the two")
+    return [replace(s, overrides={**sets, **s.overrides}) for s in specs] if sets else specs
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .sweep import MAX_SWEEP_RUNS
     from .trace import MAX_TRACE_VALUES
@@ -381,6 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p = argparse.ArgumentParser(prog="blockflow", description=__doc__.splitlines()[0])
     p.add_argument("--debug", action="store_true", help="show tracebacks")
+    p.add_argument("--version", action="version", version=f"blockflow {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="simulate a diagram and print a summary")
     r.add_argument("diagram")
@@ -399,12 +452,28 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--wall-time", action="store_true", help="store the wall time in the .npz (not by default)"
     )
+    set_help = (
+        "override a global (ps='7 MPa'), a block parameter (lag.tau=2ms) or "
+        "an experiment setting (experiment.t_end=1s); repeatable"
+    )
     c = sub.add_parser("check", help="validate a diagram (exit code 0 or 1)")
     c.add_argument("diagram")
-    c.add_argument("--set", action="append", metavar="NAME=VALUE")
+    c.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
+    c.add_argument("--emit", metavar="FILE.py", help="write the generated model code (Python)")
+    n = sub.add_parser("info", help="list globals, blocks, states, variables and schedule")
+    n.add_argument("diagram")
+    n.add_argument("--set", action="append", metavar="NAME=VALUE", help=set_help)
+    n.add_argument("--json", action="store_true", help="print one JSON object")
     c.add_argument("--max-values", default=str(MAX_TRACE_VALUES), metavar="N", help=limit_help)
     w = sub.add_parser("sweep", help="run a diagram over sets of global values")
     w.add_argument("diagram")
+    w.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override a global, a block parameter or an experiment setting in every run "
+        "(not a name the sweep varies); repeatable",
+    )
     w.add_argument("--sweep-file", help="YAML file with a sweep: section (default: the diagram's)")
     w.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
     w.add_argument("--out", help="output folder (default: <diagram>_sweep/)")
