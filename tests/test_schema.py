@@ -177,3 +177,15 @@ def test_other_mistakes_fail(validator, change):
     doc = _fig11()
     change(doc)
     assert _refused(validator, doc)
+
+
+@pytest.mark.parametrize("path", DIAGRAMS, ids=lambda p: str(p.relative_to(ROOT / "diagrams")))
+def test_every_diagram_names_the_schema_for_editors(path):
+    """First line: the yaml-language-server modeline, its path relative to the diagram; the
+    first key after the comments stays ``blockflow: 1``."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    head = "# yaml-language-server: $schema="
+    assert lines[0].startswith(head)
+    assert (path.parent / lines[0][len(head) :]).resolve() == COMMITTED
+    first = next(x for x in lines if x.strip() and not x.lstrip().startswith("#"))
+    assert first == "blockflow: 1"

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../blockflow.schema.json
 blockflow: 1
 name: quartercar_free_euler
 description: >
