@@ -508,6 +508,16 @@ def _register_rerun() -> None:
 _register_rerun()
 
 
+def _register_plot() -> None:
+    from . import plot  # matplotlib is imported only when the command runs
+
+    _EXTENSIONS.append(plot.add_cli)
+    COMMANDS["plot"] = plot.cli_plot
+
+
+_register_plot()
+
+
 def _register_schema() -> None:
     from . import schema  # imports the library only when the command runs
 

@@ -1,0 +1,218 @@
+"""``blockflow plot`` and ``blockflow.plot``: figures without the viewer (issue 9).
+
+What was drawn is read back from the matplotlib Figure the plot function returns (line data,
+axis labels, legends), never from the picture."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from blockflow import BlockflowError, Trace  # noqa: E402
+from blockflow.cli import main  # noqa: E402
+from blockflow.plot import display_unit, plot_file, plot_traces, time_unit  # noqa: E402
+
+LAG = """\
+blockflow: 1
+name: plot_lag
+parameters: {tau: 20 ms}
+blocks:
+  src: {type: CONS00, params: {k: 2}}
+  lag: {type: LAG1, params: {tau: tau, k: 1.5}}
+connections:
+  - src.out -> lag.in
+experiment: {t_end: 0.1 s, print_interval: 1 ms, rtol: 1e-9}
+"""
+
+
+@pytest.fixture
+def lag_file(tmp_path) -> Path:
+    p = tmp_path / "lag.yaml"
+    p.write_text(LAG)
+    return p
+
+
+def _hydraulic(t_end: float = 0.1, x_peak: float = 3e-3) -> Trace:
+    t = np.linspace(0.0, t_end, 201)
+    s = np.sin(2 * np.pi * t / t_end)
+    values = {
+        "piston.x": x_peak * s,  # 3 mm peak
+        "cap.p": 9e6 + 1e5 * s,  # ~9 MPa
+        "rod.p": 5e5 + 1e4 * s,  # ~5 bar
+        "pa.q": 1e-4 * s,  # 6 L/min peak
+        "at.q": -1e-4 * s,
+        "cmd.y": s,
+    }
+    units = {"piston.x": "m", "cap.p": "Pa", "rod.p": "Pa", "pa.q": "m**3/s", "at.q": "m**3/s"}
+    units["cmd.y"] = ""
+    return Trace(t, values, units, name="hyd")
+
+
+def _lines(ax) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    return {ln.get_label(): (ln.get_xdata(), ln.get_ydata()) for ln in ax.get_lines()}
+
+
+# ---- display units, read back from the figure --------------------------------------------------
+def test_a_3_mm_signal_is_drawn_in_mm_and_a_short_run_in_ms():
+    tr = _hydraulic()
+    fig = plot_traces(tr, ["piston.x"])
+    (ax,) = fig.axes
+    assert ax.get_ylabel() == "displacement [mm]"
+    assert ax.get_xlabel() == "time [ms]"
+    x, y = _lines(ax)["piston.x"]
+    assert np.array_equal(y, 1e3 * tr["piston.x"])  # plotted = 1e3 * SI
+    assert np.array_equal(x, 1e3 * tr.t)
+    assert max(abs(y)) == pytest.approx(3.0)
+
+
+def test_one_panel_per_unit_in_the_order_named():
+    tr = _hydraulic()
+    fig = plot_traces(tr, ["pa.q", "cap.p", "piston.x", "at.q", "cmd.y"])
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels == ["flow rate [L/min]", "pressure [MPa]", "displacement [mm]", "signal [-]"]
+    q = _lines(fig.axes[0])
+    assert sorted(q) == ["at.q", "pa.q"]  # the two flows share a panel
+    assert np.allclose(q["pa.q"][1], 6e4 * tr["pa.q"], rtol=1e-15, atol=0)
+    assert np.allclose(_lines(fig.axes[1])["cap.p"][1], 1e-6 * tr["cap.p"], rtol=1e-15)
+    assert np.array_equal(_lines(fig.axes[3])["cmd.y"][1], tr["cmd.y"])
+    for ax in fig.axes:  # every panel has a legend naming its lines
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == list(_lines(ax))
+
+
+@pytest.mark.parametrize(
+    ("unit", "peak", "label", "factor"),
+    [
+        ("m", 3e-3, "mm", 1e3),
+        ("m", 5e-5, "µm", 1e6),
+        ("m", 0.2, "mm", 1e3),
+        ("m", 2.5, "m", 1.0),
+        ("Pa", 9e6, "MPa", 1e-6),
+        ("Pa", 5e5, "bar", 1e-5),
+        ("m**3/s", 1e-4, "L/min", 6e4),
+        ("m/s", 0.02, "mm/s", 1e3),
+        ("N", 1.5e5, "kN", 1e-3),
+        ("", 0.003, "", 1.0),
+        ("furlong", 7.0, "furlong", 1.0),  # unknown units are shown as they are
+    ],
+)
+def test_display_unit_choice(unit, peak, label, factor):
+    assert display_unit(unit, [np.array([0.0, -peak, peak / 2])]) == (label, factor)
+
+
+def test_bar_for_low_pressure_and_seconds_for_a_long_run():
+    tr = _hydraulic(t_end=2.0)
+    fig = plot_traces(tr, ["rod.p"])
+    assert fig.axes[0].get_ylabel() == "pressure [bar]"
+    assert fig.axes[0].get_xlabel() == "time [s]"
+    assert np.allclose(_lines(fig.axes[0])["rod.p"][1], 1e-5 * tr["rod.p"], rtol=1e-15)
+    assert time_unit(0.5) == ("ms", 1e3) and time_unit(2.0) == ("s", 1.0)
+
+
+# ---- the command ---------------------------------------------------------------------------
+def test_cli_writes_the_png(lag_file, tmp_path, capsys):
+    npz, png = tmp_path / "r.npz", tmp_path / "fig.png"
+    assert main(["run", str(lag_file), "-o", str(npz)]) == 0
+    assert main(["plot", str(npz), "lag.y", "src.y", "-o", str(png)]) == 0
+    assert f"wrote {png}" in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # atomic
+
+
+@pytest.mark.parametrize("suffix", [".svg", ".pdf"])
+def test_vector_formats(lag_file, tmp_path, suffix):
+    npz, out = tmp_path / "r.npz", tmp_path / f"fig{suffix}"
+    assert main(["run", str(lag_file), "-o", str(npz)]) == 0
+    assert main(["plot", str(npz), "lag.y", "-o", str(out)]) == 0
+    head = out.read_bytes()[:64]
+    assert head.startswith(b"%PDF") if suffix == ".pdf" else b"<?xml" in head
+
+
+def test_csv_and_diagram_results(lag_file, tmp_path):
+    csv = tmp_path / "r.csv"
+    assert main(["run", str(lag_file), "-o", str(csv)]) == 0
+    a = plot_file(csv, ["lag.y"], tmp_path / "a.png")
+    b = plot_file(lag_file, ["lag.y"], tmp_path / "b.png")  # the diagram is run first
+    ya, yb = (_lines(f.axes[0])["lag.y"][1] for f in (a, b))
+    assert np.array_equal(ya, yb)
+    assert (tmp_path / "a.png").is_file() and (tmp_path / "b.png").is_file()
+
+
+def test_sweep_folder_is_overlaid_with_a_legend_per_run(lag_file, tmp_path):
+    folder = tmp_path / "sweep"
+    assert main(["sweep", str(lag_file), "--out", str(folder), "--jobs", "1",
+                 "--sweep-file", str(_sweep_file(tmp_path))]) == 0  # fmt: skip
+    fig = plot_file(folder, ["lag.y"], tmp_path / "s.png")
+    (ax,) = fig.axes
+    runs = sorted(p.stem for p in folder.glob("*.npz"))
+    assert len(runs) == 2 and sorted(_lines(ax)) == runs
+    assert sorted(t.get_text() for t in ax.get_legend().get_texts()) == runs
+    for stem in runs:
+        assert np.array_equal(_lines(ax)[stem][1], Trace.load(folder / f"{stem}.npz")["lag.y"])
+    colors = {ln.get_color() for ln in ax.get_lines()}
+    assert len(colors) == 2
+
+
+def _sweep_file(tmp_path: Path) -> Path:
+    p = tmp_path / "s.sweep.yaml"
+    p.write_text("sweep: {values: {tau: [10 ms, 40 ms]}}\n")
+    return p
+
+
+def test_unknown_variable_is_a_clean_error_with_a_hint(lag_file, tmp_path, capsys):
+    npz, png = tmp_path / "r.npz", tmp_path / "fig.png"
+    assert main(["run", str(lag_file), "-o", str(npz)]) == 0
+    capsys.readouterr()
+    assert main(["plot", str(npz), "lag.yy", "-o", str(png)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: plot: 'lag.yy' is not in the results")
+    assert "did you mean 'lag.y'" in err and "Traceback" not in err
+    assert not png.exists()
+    with pytest.raises(BlockflowError, match="the results hold: "):
+        plot_traces(_hydraulic(), ["zzz"])
+
+
+@pytest.mark.parametrize(
+    ("out", "message"),
+    [
+        ("fig.txt", "unknown format '.txt'; expected .png or .svg or .pdf"),
+        ("nope/fig.png", "no such folder"),
+        ("hard.png", "is an input of this run"),
+    ],
+)
+def test_output_rules(lag_file, tmp_path, capsys, out, message):
+    npz = tmp_path / "r.npz"
+    assert main(["run", str(lag_file), "-o", str(npz)]) == 0
+    os.link(npz, tmp_path / "hard.png")  # the result under a figure's name
+    before = npz.read_bytes()
+    capsys.readouterr()
+    assert main(["plot", str(npz), "lag.y", "-o", str(tmp_path / out)]) == 1
+    assert message in capsys.readouterr().err
+    assert npz.read_bytes() == before
+
+
+def test_bad_results(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "x.txt").write_text("hi")
+    for result, message in (
+        (tmp_path / "missing.npz", "no such file"),
+        (tmp_path / "empty", "no .npz results in this folder"),
+        (tmp_path / "x.txt", "unknown result format '.txt'"),
+    ):
+        assert main(["plot", str(result), "a.b", "-o", str(tmp_path / "f.png")]) == 1
+        assert message in capsys.readouterr().err
+
+
+def test_without_matplotlib_the_error_names_the_extra(monkeypatch, tmp_path):
+    for mod in ("matplotlib", "matplotlib.figure"):
+        monkeypatch.setitem(sys.modules, mod, None)
+    with pytest.raises(BlockflowError, match=r"matplotlib.*pip install 'blockflow\[plot\]'"):
+        plot_traces(_hydraulic(), ["piston.x"])
+    npz = tmp_path / "r.npz"
+    _hydraulic().to_npz(npz)
+    assert main(["plot", str(npz), "piston.x", "-o", str(tmp_path / "f.png")]) == 1
