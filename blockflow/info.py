@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import types
 from typing import Any
 
 import numpy as np
@@ -295,6 +296,19 @@ def _importable(x: Any) -> tuple[str, str] | None:
     return (mod, qual) if same else None
 
 
+def _legend(model: Any) -> list[str]:
+    """Comments naming the generated locals: ``sN``/``dN`` a state and its derivative (N its
+    index in ``y``), ``vN`` a block output (N its index in ``evaluate``'s ``out``)."""
+    lines = ["# states: sN = y[N], dN = its derivative"]
+    for s in model.states:
+        what = f"{s.block}.{s.name}" + (f"[0:{s.size}]" if s.size > 1 else "")
+        lines.append(f"#   s{s.start:<4} {what} [{s.unit or '-'}]")
+    lines.append("# block outputs: vN = out[N] of evaluate")
+    for k, ((bid, var), unit) in enumerate(zip(model.variables, model.units, strict=True)):
+        lines.append(f"#   v{k:<4} {bid}.{var} [{unit or '-'}]")
+    return [*lines, "", ""]
+
+
 def emit_module(model: Any) -> tuple[str, list[str]]:
     """The generated model code as a module: the names it uses first (literals, imports of the
     block functions), then ``rhs``, ``evaluate``, ``record`` (and ``zero_crossings``) as the
@@ -326,14 +340,17 @@ def emit_module(model: Any) -> tuple[str, list[str]]:
         "",
         "",
     ]
+    lines += _legend(model)
     missing: list[str] = []
     for name, value in namespace.items():
         if name in _DEFINED or name == "_nonfinite" or name == "float":
             continue
-        if name == "M":
+        if name == "M":  # the modes at the start (events change them during a run)
             text = _literal([float(v) for v in model.modes0])
         else:
             text = _literal(value)
+        if text is None and isinstance(value, types.ModuleType):
+            text = f"import_module({value.__name__!r})"
         if text is None:
             found = _importable(value)
             text = f"_attr({found[0]!r}, {found[1]!r})" if found else None

@@ -239,6 +239,31 @@ def test_emit_writes_the_model_code(tmp_path, capsys):
     namespace["evaluate"](0.0, model.y0, mine)
     assert np.array_equal(values, mine)
     assert model.source in text
+    # the legend names the locals: the cap chamber's pressure state starts at the balance
+    legend = dict(re.findall(r"^#   ([sv]\d+)\s+(\S+) \[", text, re.M))
+    (slot,) = [k for k, v in legend.items() if v == "cap.pc"]
+    assert model.y0[int(slot[1:])] == pytest.approx(6234375.0, rel=1e-12)
+    (out_name,) = [k for k, v in legend.items() if v == "cap.p"]
+    assert values[int(out_name[1:])] == model.y0[int(slot[1:])]  # cap.p is its state
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted(p for p in (ROOT / "diagrams").rglob("*.yaml") if not p.name.endswith(".sweep.yaml")),
+    ids=lambda p: str(p.relative_to(ROOT / "diagrams")),
+)
+def test_emit_every_diagram_is_self_contained(path):
+    from blockflow.info import emit_module
+
+    model = compile_diagram(load_diagram(path))
+    text, missing = emit_module(model)
+    assert missing == []
+    namespace: dict = {}
+    exec(compile(text, "emitted.py", "exec"), namespace)
+    t = model.diagram.experiment.t_start
+    assert np.array_equal(
+        np.asarray(namespace["rhs"](t, model.y0.copy())), np.asarray(model.rhs(t, model.y0.copy()))
+    )
 
 
 def test_emit_refuses_a_bad_name(tmp_path, capsys):
