@@ -365,3 +365,12 @@ def test_sweep_set_of_a_swept_name_is_refused(tmp_diagram, tmp_path, capsys):
     assert main(["sweep", str(path), "--out", str(out), "--set", "tau=5 ms"]) == 1
     assert "--set tau" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_sweep_set_of_an_unknown_name_fails_before_any_run(tmp_diagram, tmp_path, capsys):
+    path = tmp_diagram(SWEEP_LAG, "lag.yaml")
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--set", "kk=3"]) == 1
+    err = capsys.readouterr().err
+    assert "--set kk" in err and "no such global" in err and "[1/2]" not in err
+    assert not out.exists()
