@@ -19,7 +19,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CLI = [sys.executable, "-m", "blockflow.cli"]
+_SCRIPT = Path(sys.executable).with_name("blockflow")  # the installed command, as users run it
+CLI = [str(_SCRIPT)] if _SCRIPT.is_file() else [sys.executable, "-m", "blockflow.cli"]
 
 CASES: dict[str, list[str]] = {
     "import numpy": [sys.executable, "-c", "import numpy"],
@@ -50,7 +51,7 @@ def main() -> int:
             times[name].append(dt)
             codes[name].add(rc)
     base = statistics.median(times["import numpy"])
-    print(f"{a.runs} runs each, {sys.executable}")
+    print(f"{a.runs} runs each, {' '.join(CLI)}")
     print(f"{'command':<24}{'median s':>10}{'min s':>9}{'x numpy':>9}  target")
     for name in CASES:
         med = statistics.median(times[name])
