@@ -137,14 +137,15 @@ def plot_traces(
         for k, (label, tr) in enumerate(runs):
             for j, v in enumerate(names):
                 if several:
-                    text = label if len(variables) == 1 else f"{v} ({label})"
+                    text = label if len(names) == 1 else f"{v} ({label})"
                     color, style = f"C{k % 10}", styles[j % len(styles)]
                 else:
                     text, color, style = v, f"C{j % 10}", "-"
                 ax.plot(tr.t * t_factor, tr[v] * factor, style, color=color, label=text, lw=1.2)
         ax.set_ylabel(_axis_label(unit, shown))
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+        heading = names[0] if several and len(names) == 1 else None  # the runs name the lines
+        ax.legend(loc="best", fontsize="small", title=heading, title_fontsize="small")
     axes[-1].set_xlabel(f"time [{t_label}]")
     axes[-1].set_xlim(t_lo * t_factor, t_hi * t_factor)
     if title:
@@ -153,11 +154,15 @@ def plot_traces(
 
 
 def save_figure(fig: Any, path: str | Path) -> Path:
-    """Write ``fig`` atomically in the format of ``path``'s suffix, without a creation date."""
+    """Write ``fig`` atomically in the format of ``path``'s suffix, without a creation date:
+    identical figures give identical bytes."""
     path = Path(path)
     fmt = path.suffix[1:]
+    import matplotlib
+
     meta = {"svg": {"Date": None}, "pdf": {"CreationDate": None}}.get(fmt)
-    with atomic_output(path) as tmp:
+    # svg ids are hashed with a salt: a fixed one makes identical figures identical files
+    with atomic_output(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "blockflow"}):
         fig.savefig(tmp, format=fmt, dpi=120, metadata=meta)
     return path
 

@@ -16,7 +16,14 @@ pytest.importorskip("matplotlib")
 
 from blockflow import BlockflowError, Trace  # noqa: E402
 from blockflow.cli import main  # noqa: E402
-from blockflow.plot import display_unit, plot_file, plot_traces, time_unit  # noqa: E402
+from blockflow.plot import (  # noqa: E402
+    PLOT_SUFFIXES,
+    display_unit,
+    plot_file,
+    plot_traces,
+    save_figure,
+    time_unit,
+)
 
 LAG = """\
 blockflow: 1
@@ -133,6 +140,21 @@ def test_vector_formats(lag_file, tmp_path, suffix):
     assert head.startswith(b"%PDF") if suffix == ".pdf" else b"<?xml" in head
 
 
+def test_identical_plots_write_identical_bytes(tmp_path):
+    import time
+
+    fig = plot_traces(_hydraulic(), ["piston.x", "cap.p"])
+    first = {}
+    for suffix in PLOT_SUFFIXES:
+        save_figure(fig, tmp_path / f"a{suffix}")
+        first[suffix] = (tmp_path / f"a{suffix}").read_bytes()
+    time.sleep(1.1)  # a clock (seconds) in any of the files would show
+    fig = plot_traces(_hydraulic(), ["piston.x", "cap.p"])
+    for suffix in PLOT_SUFFIXES:
+        save_figure(fig, tmp_path / f"b{suffix}")
+        assert (tmp_path / f"b{suffix}").read_bytes() == first[suffix], suffix
+
+
 def test_csv_and_diagram_results(lag_file, tmp_path):
     csv = tmp_path / "r.csv"
     assert main(["run", str(lag_file), "-o", str(csv)]) == 0
@@ -155,7 +177,16 @@ def test_sweep_folder_is_overlaid_with_a_legend_per_run(lag_file, tmp_path):
     for stem in runs:
         assert np.array_equal(_lines(ax)[stem][1], Trace.load(folder / f"{stem}.npz")["lag.y"])
     colors = {ln.get_color() for ln in ax.get_lines()}
-    assert len(colors) == 2
+    assert len(colors) == 2 and ax.get_legend().get_title().get_text() == "lag.y"
+    assert fig.get_suptitle() == "plot_lag (2 runs)"
+    two = plot_traces([(p.stem, Trace.load(p)) for p in sorted(folder.glob("*.npz"))],
+                      ["lag.y", "lag.x", "src.y"])  # fmt: skip
+    (ax,) = two.axes  # one unit: one panel, a line per run and variable, colour by run
+    assert len(ax.get_lines()) == 6 and f"lag.x ({runs[1]})" in _lines(ax)
+    by_run = {ln.get_label(): ln.get_color() for ln in ax.get_lines()}
+    assert (
+        by_run[f"lag.x ({runs[1]})"] == by_run[f"src.y ({runs[1]})"] != by_run[f"lag.x ({runs[0]})"]
+    )
 
 
 def _sweep_file(tmp_path: Path) -> Path:
