@@ -247,3 +247,14 @@ def test_without_matplotlib_the_error_names_the_extra(monkeypatch, tmp_path):
     npz = tmp_path / "r.npz"
     _hydraulic().to_npz(npz)
     assert main(["plot", str(npz), "piston.x", "-o", str(tmp_path / "f.png")]) == 1
+
+
+def test_the_command_line_does_not_import_matplotlib():
+    import subprocess
+
+    code = (
+        "import sys, blockflow.cli as c; c.build_parser(); "
+        "print(sorted(m for m in ('matplotlib', 'pandas') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
