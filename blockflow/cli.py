@@ -1,4 +1,4 @@
-"""The ``blockflow`` command: run, check, blocks, doc (and the commands later issues add).
+"""The ``blockflow`` command: simulate, check and inspect AMESim-style diagrams (YAML).
 
 Errors print as one clean ``error: ...`` message with exit code 1 (Ctrl-C: 130); ``--debug``
 shows the traceback.  Options are checked before a run starts; outputs are never an input of the

@@ -185,8 +185,25 @@ class Trace:
         message.  Arrays come back exactly as written (bit for bit); no pickle is ever read.
         """
         path = Path(path)
-        if path.suffix == ".csv":
-            return cls._load_csv(path)
+        try:
+            return cls._load_csv(path) if path.suffix == ".csv" else cls._load_npz(path)
+        except (
+            OSError,
+            KeyError,
+            ValueError,
+            IndexError,
+            TypeError,
+            csv.Error,
+            zipfile.BadZipFile,
+        ) as exc:
+            # bad JSON is a ValueError; a missing array a KeyError
+            raise BlockflowError(
+                f"{path}: not a readable blockflow result ({type(exc).__name__}: {exc}); "
+                "expected a file written by 'blockflow run -o' (.npz or .csv)"
+            ) from None
+
+    @classmethod
+    def _load_npz(cls, path: Path) -> Trace:
         with np.load(path, allow_pickle=False) as f:
             meta = json.loads(str(f["meta"]))
             if meta.get("format", 1) >= 2:
@@ -217,6 +234,11 @@ class Trace:
             units[name] = unit.rstrip("]")
         values = {n: data[:, k + 1] for k, n in enumerate(names)}
         return cls(data[:, 0], values, units, name=path.stem)
+
+
+#: what reading a damaged or foreign result file raises (bad JSON is a ValueError, a missing
+#: array a KeyError, a truncated zip a BadZipFile)
+_UNREADABLE = (OSError, KeyError, ValueError, IndexError, TypeError, csv.Error, zipfile.BadZipFile)
 
 
 # ---- writing results safely ------------------------------------------------------------------

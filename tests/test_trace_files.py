@@ -187,3 +187,39 @@ def test_to_pandas(lag_file):
     assert np.array_equal(df.index.to_numpy(), ref.t)
     assert np.array_equal(df["lag.y"].to_numpy(), ref["lag.y"])
     assert df.attrs["units"] == ref.units
+
+
+@pytest.mark.parametrize(
+    "damage", ["missing array", "truncated zip", "not a zip", "bad json", "ragged csv"]
+)
+def test_a_damaged_result_is_a_clean_error(lag_file, tmp_path, damage):
+    tr = blockflow.run(lag_file)
+    path = tmp_path / ("r.csv" if damage == "ragged csv" else "r.npz")
+    if damage == "ragged csv":
+        path.write_text("time [s],lag.y\n0.0,1.0\n0.1\n")
+    elif damage == "not a zip":
+        path.write_bytes(b"this is not a result")
+    else:
+        tr.save(tmp_path / "good.npz")
+        with zipfile.ZipFile(tmp_path / "good.npz") as z:
+            members = {n: z.read(n) for n in z.namelist()}
+        if damage == "truncated zip":
+            path.write_bytes((tmp_path / "good.npz").read_bytes()[:200])
+        else:
+            if damage == "missing array":
+                del members["lag.y.npy"]
+            else:
+                members["meta.npy"] = _npy_bytes(np.array("{not json"))
+            with zipfile.ZipFile(path, "w") as z:
+                for name, data in members.items():
+                    z.writestr(name, data)
+    with pytest.raises(BlockflowError, match="not a readable blockflow result"):
+        Trace.load(path)
+
+
+def _npy_bytes(array: np.ndarray) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.save(buf, array)
+    return buf.getvalue()
