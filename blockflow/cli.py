@@ -347,7 +347,8 @@ def _sweep(a: argparse.Namespace) -> int:
     rrd = check_output(a.rrd, (".rrd",), option="--rrd")
     if a.out is not None and not a.out.strip():
         raise BlockflowError("--out: empty folder name")
-    out_dir = Path(a.out or f"{a.diagram.rsplit('.', 1)[0]}_sweep")
+    # by default under the current directory, never beside the diagram (a clone's diagrams/)
+    out_dir = Path(a.out or f"{Path(a.diagram).stem}_sweep")
     if out_dir.exists() and not out_dir.is_dir():
         raise BlockflowError(f"--out {a.out or out_dir}: exists and is not a folder")
     diagram = _diagram_file(a.diagram)
@@ -476,7 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     w.add_argument("--sweep-file", help="YAML file with a sweep: section (default: the diagram's)")
     w.add_argument("--jobs", type=int, help="worker processes (default: one per core)")
-    w.add_argument("--out", help="output folder (default: <diagram>_sweep/)")
+    w.add_argument("--out", help="output folder (default: ./<diagram name>_sweep/ here)")
     w.add_argument("--rrd", help="also write all runs overlaid in one Rerun recording")
     w.add_argument("--max-values", default=str(MAX_TRACE_VALUES), metavar="N", help=limit_help)
     w.add_argument(

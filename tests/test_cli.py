@@ -666,3 +666,17 @@ if __name__ == "__main__":  # python tests/test_cli.py: the attack counts, in re
         last = err.strip().splitlines()[-1][:100] if err.strip() else ""
         print(f"{verdict:<14} {name:<34} exit {code} {seconds:5.1f} s  {last!r}", flush=True)
     print(dict(counts))
+
+
+def test_sweep_writes_under_the_current_directory_not_beside_the_diagram(
+    tmp_path, monkeypatch, capsys
+):
+    src, work = tmp_path / "diagrams", tmp_path / "work"
+    src.mkdir()
+    work.mkdir()
+    diagram = src / "lag.yaml"
+    diagram.write_text(LAG + "sweep: {values: {tau: [10 ms, 20 ms]}}\n")
+    monkeypatch.chdir(work)
+    assert main(["sweep", str(diagram), "--jobs", "1"]) == 0
+    assert (work / "lag_sweep" / "summary.csv").is_file()
+    assert not (src / "lag_sweep").exists()
