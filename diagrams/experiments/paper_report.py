@@ -1,7 +1,10 @@
 """The paper's experiments A-C for every paper model: one table (Markdown + CSV) and figures.
 
     python3 diagrams/experiments/paper_report.py [--models fig11,fig15,detailed] [--form ramp]
-                                                 [--out diagrams/experiments/results] [--jobs 2]
+                                                 [--out paper_report] [--jobs 2]
+
+Writes into ``./paper_report/`` (the current directory) unless told otherwise; the committed
+tables and figures are regenerated only on purpose, with ``--out diagrams/experiments/results``.
 
 Positioning error (our definition, the paper gives none): the time-weighted mean of
 |x_m - x_p| over the last 0.1 s of each hold, i.e. over (t1 - 0.1 s, t1] after the extension and
@@ -166,7 +169,7 @@ def main() -> int:
         help=f"comma-separated, from {', '.join(MODELS)}",
     )
     ap.add_argument("--form", default="ramp", choices=["ramp", "staircase"])
-    ap.add_argument("--out", default=str(HERE / "results"))
+    ap.add_argument("--out", default="paper_report")
     ap.add_argument("--jobs", type=int, default=None)
     ap.add_argument("--no-figures", action="store_true")
     a = ap.parse_args()
