@@ -21,3 +21,27 @@ def tmp_diagram(tmp_path):
         return path
 
     return write
+
+
+def lag_diagram(name: str) -> str:
+    """A constant through a first-order lag (y = 3 (1 - exp(-t / 20 ms))), the small diagram the
+    CLI, output, trace-file and plot tests run; ``name`` is its diagram name."""
+    return f"""\
+blockflow: 1
+name: {name}
+parameters: {{tau: 20 ms}}
+blocks:
+  src: {{type: CONS00, params: {{k: 2}}}}
+  lag: {{type: LAG1, params: {{tau: tau, k: 1.5}}}}
+connections:
+  - src.out -> lag.in
+experiment: {{t_end: 0.1 s, print_interval: 1 ms, rtol: 1e-9}}
+"""
+
+
+@pytest.fixture
+def lag_file(tmp_path, request) -> Path:
+    """The test module's ``LAG`` diagram text (else ``lag_diagram("lag")``) as ``lag.yaml``."""
+    path = tmp_path / "lag.yaml"
+    path.write_text(getattr(request.module, "LAG", None) or lag_diagram("lag"))
+    return path

@@ -38,13 +38,6 @@ experiment: {t_end: 0.1 s, print_interval: 1 ms, rtol: 1e-9}
 """
 
 
-@pytest.fixture
-def lag_file(tmp_path) -> Path:
-    path = tmp_path / "lag.yaml"
-    path.write_text(LAG)
-    return path
-
-
 def lag_exact(t, u=2.0, k=1.5, tau=0.02):
     return k * u * (1.0 - np.exp(-t / tau))
 

@@ -19,20 +19,11 @@ import pytest
 import blockflow
 from blockflow import BlockflowError, Trace
 from blockflow.cli import main
+from conftest import lag_diagram
 
 TESTS = Path(__file__).resolve().parent
 
-LAG = """\
-blockflow: 1
-name: out_lag
-parameters: {tau: 20 ms}
-blocks:
-  src: {type: CONS00, params: {k: 2}}
-  lag: {type: LAG1, params: {tau: tau, k: 1.5}}
-connections:
-  - src.out -> lag.in
-experiment: {t_end: 0.1 s, print_interval: 1 ms, rtol: 1e-9}
-"""
+LAG = lag_diagram("out_lag")
 
 # a run of several seconds (500 000 RK4 steps): refusals must come long before it would end
 SLOW = LAG.replace("rtol: 1e-9", "solver: rk4, step: 2e-6 s").replace("0.1 s", "1 s")
@@ -46,13 +37,6 @@ CHAIN = (
     + "".join(f"  - l{k}.out -> l{k + 1}.in\n" for k in range(9))
     + "experiment: {t_end: 10 s, print_interval: 1e-6 s}\n"
 )
-
-
-@pytest.fixture
-def lag_file(tmp_path) -> Path:
-    p = tmp_path / "lag.yaml"
-    p.write_text(LAG)
-    return p
 
 
 @pytest.fixture

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import lag_diagram
+
 pytest.importorskip("matplotlib")
 
 from blockflow import BlockflowError, Trace  # noqa: E402
@@ -25,24 +27,7 @@ from blockflow.plot import (  # noqa: E402
     time_unit,
 )
 
-LAG = """\
-blockflow: 1
-name: plot_lag
-parameters: {tau: 20 ms}
-blocks:
-  src: {type: CONS00, params: {k: 2}}
-  lag: {type: LAG1, params: {tau: tau, k: 1.5}}
-connections:
-  - src.out -> lag.in
-experiment: {t_end: 0.1 s, print_interval: 1 ms, rtol: 1e-9}
-"""
-
-
-@pytest.fixture
-def lag_file(tmp_path) -> Path:
-    p = tmp_path / "lag.yaml"
-    p.write_text(LAG)
-    return p
+LAG = lag_diagram("plot_lag")
 
 
 def _hydraulic(t_end: float = 0.1, x_peak: float = 3e-3) -> Trace:

@@ -16,28 +16,12 @@ import pytest
 import blockflow
 from blockflow import BlockflowError, Trace
 from blockflow.cli import main
+from conftest import lag_diagram
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG11 = ROOT / "diagrams" / "fig11_signal_feedback.yaml"
 
-LAG = """\
-blockflow: 1
-name: files_lag
-parameters: {tau: 20 ms}
-blocks:
-  src: {type: CONS00, params: {k: 2}}
-  lag: {type: LAG1, params: {tau: tau, k: 1.5}}
-connections:
-  - src.out -> lag.in
-experiment: {t_end: 0.1 s, print_interval: 1 ms, rtol: 1e-9}
-"""
-
-
-@pytest.fixture
-def lag_file(tmp_path) -> Path:
-    p = tmp_path / "lag.yaml"
-    p.write_text(LAG)
-    return p
+LAG = lag_diagram("files_lag")
 
 
 @pytest.fixture(scope="module")
