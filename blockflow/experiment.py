@@ -209,16 +209,23 @@ def parse_experiment(
             a = positive(raw, "", aloc, "atol")
             if a is not None:
                 exp.atol = a
+
+    def positive_time(key: str, value: float | None) -> bool:
+        """False (and a problem at the value) for a given time setting that is not > 0."""
+        if key in given and value is not None and not value > 0:
+            problems.add(
+                "experiment.not-positive",
+                f"experiment.{key}",
+                "must be positive",
+                location=given[key][1],
+                expected="> 0 s",
+                got=f"{value:g} s",
+            )
+            return False
+        return True
+
     ms = time("max_step", math.inf)
-    if "max_step" in given and ms is not None and not ms > 0:
-        problems.add(
-            "experiment.not-positive",
-            "experiment.max_step",
-            "must be positive",
-            location=given["max_step"][1],
-            expected="> 0 s",
-            got=f"{ms:g} s",
-        )
+    if not positive_time("max_step", ms):
         ms = math.inf
     exp.max_step = ms if ms is not None else math.inf
     if "cautious" in given:
@@ -251,15 +258,7 @@ def parse_experiment(
     exp.step = time("step", None) if "step" in given else None
     if exp.solver in ("euler", "rk4") and exp.step is None:
         exp.step = exp.print_interval / 10
-    if exp.step is not None and not exp.step > 0 and "step" in given:
-        problems.add(
-            "experiment.not-positive",
-            "experiment.step",
-            "must be positive",
-            location=given["step"][1],
-            expected="> 0 s",
-            got=f"{exp.step:g} s",
-        )
+    positive_time("step", exp.step)
     span = exp.t_end - exp.t_start
     for key, h in (("step", exp.step), ("max_step", exp.max_step)):
         if key in given and h is not None and h > 0 and span > 0 and not span / h <= MAX_STEPS:
