@@ -105,14 +105,13 @@ def diagram_from_node(root: Node, file: str, overrides: dict[str, str]) -> Diagr
     top = root.value
     for key in top:
         if key not in TOP_KEYS:
-            problems.add(
+            problems.unknown_key(
                 "diagram.unknown-key",
                 f"key {key!r}",
                 "not a diagram section",
-                location=root.key_locs[key],
-                expected=", ".join(TOP_KEYS),
-                got=key,
-                hint=suggest(key, TOP_KEYS),
+                key,
+                TOP_KEYS,
+                root.key_locs[key],
             )
     version = top.get("blockflow")
     if version is None:

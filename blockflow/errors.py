@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import difflib
 import unicodedata
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 
@@ -130,6 +130,26 @@ class ProblemList:
 
     def add(self, code: str, subject: str, message: str, **kw: object) -> None:
         self.items.append(Problem(code, subject, message, **kw))  # type: ignore[arg-type]
+
+    def unknown_key(
+        self,
+        code: str,
+        subject: str,
+        message: str,
+        key: str,
+        allowed: Sequence[str],
+        location: Location,
+    ) -> None:
+        """A key that is not one of ``allowed``: the list as expected, a close match as hint."""
+        self.add(
+            code,
+            subject,
+            message,
+            location=location,
+            expected=", ".join(allowed),
+            got=key,
+            hint=suggest(key, allowed),
+        )
 
     def raise_if_any(self) -> None:
         if self.items:

@@ -55,14 +55,13 @@ def parse_experiment(
         for k, v in node.value.items():
             given[k] = (v.value if not v.is_map else v, v.loc)
             if k not in EXPERIMENT_KEYS:
-                problems.add(
+                problems.unknown_key(
                     "experiment.unknown-key",
                     f"experiment key {k!r}",
                     "unknown setting",
-                    location=node.key_locs[k],
-                    expected=", ".join(EXPERIMENT_KEYS),
-                    got=k,
-                    hint=suggest(k, EXPERIMENT_KEYS),
+                    k,
+                    EXPERIMENT_KEYS,
+                    node.key_locs[k],
                 )
     elif node is not None:
         problems.add(
@@ -77,14 +76,13 @@ def parse_experiment(
         if k.startswith("experiment."):
             key = k.split(".", 1)[1]
             if key not in EXPERIMENT_KEYS:
-                problems.add(
+                problems.unknown_key(
                     "experiment.unknown-key",
                     f"--set {k}",
                     "unknown experiment setting",
-                    location=Location("--set"),
-                    expected=", ".join(EXPERIMENT_KEYS),
-                    got=key,
-                    hint=suggest(key, EXPERIMENT_KEYS),
+                    key,
+                    EXPERIMENT_KEYS,
+                    Location("--set"),
                 )
                 continue
             given[key] = (v, Location("--set"))
