@@ -20,6 +20,7 @@ import blockflow
 from blockflow import DiagramError, Trace
 from blockflow.cli import main
 from blockflow.registry import registry
+from conftest import lag_diagram
 
 TESTS = Path(__file__).resolve().parent
 BROKEN = sorted((TESTS / "broken").glob("*.yaml"))
@@ -398,17 +399,12 @@ def test_ctrl_c_during_a_run_exits_130_with_one_line_and_no_output_file(tmp_path
 # fast (before any simulation).  ``python tests/test_cli.py`` runs the list in real processes
 # (memory limited) and prints the counts.
 
-SLOW = """\
-blockflow: 1
-name: slow
-parameters: {tau: 20 ms}
-blocks:
-  src: {type: CONS00, params: {k: 2}}
-  lag: {type: LAG1, params: {tau: tau}}
-connections:
-  - src.out -> lag.in
-experiment: {t_end: 1 s, print_interval: 1 ms, solver: rk4, step: 2e-6 s}
-"""  # a run of several seconds: every refusal below must come before it starts
+# a run of several seconds (500 000 RK4 steps): every refusal below must come before it starts
+SLOW = (
+    lag_diagram("slow")
+    .replace("rtol: 1e-9", "solver: rk4, step: 2e-6 s")
+    .replace("t_end: 0.1 s", "t_end: 1 s")
+)
 
 HUGE = LAG.replace("print_interval: 1 ms", "print_interval: 1e-9 s").replace("0.1 s", "10 s")
 
