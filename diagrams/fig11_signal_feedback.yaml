@@ -36,8 +36,12 @@ parameters:
   ps: 9 MPa                       # supply
   pL: 3 MPa                       # loading-cylinder pressure (assumed load: 80 mm bore)
   dL: 80 mm
+  load_dir: 1                     # +1: the load opposes extension; -1: it opposes retraction
   mass: 200 kg                    # moving mass (assumed)
   b: 5e4 N*s/m                    # viscous friction of piston and seals (assumed)
+  friction: smooth                # piston dry friction: smooth (Fc tanh(v/v_eps)) | events (exact stick-slip)
+  Fc: 0 N                         # piston Coulomb (sliding) friction
+  Fs: Fc                          # piston static friction (stiction), >= Fc
   V0: 0.2 L                       # cap-chamber dead volume (assumed)
   Cd: 0.7                         # discharge coefficient (assumed)
   dp_tr: 1e4 Pa                   # laminar/turbulent transition of the orifice square root
@@ -46,7 +50,7 @@ parameters:
   x_lo: -1 mm
   A1: pi/4 * D**2
   A2: pi/4 * (D**2 - d_rod**2)
-  F_load: pL * pi/4 * dL**2
+  F_load: load_dir * pL * pi/4 * dL**2   # along -x (against extension) when load_dir = +1
   p_bal: (ps * A2 + F_load) / A1  # static balance: start pressure of the cap chamber
 fluid:
   bulk_modulus: 1.7e9 Pa
@@ -66,7 +70,7 @@ blocks:
   supply:     {type: PS000, params: {p_s: ps}}
   tank:       {type: TK000}
   cap:        {type: BHC11, params: {V0: V0, p0: p_bal}}
-  piston:     {type: MECMAS21, params: {m: mass, friction: smooth, stops: elastic,
+  piston:     {type: MECMAS21, params: {m: mass, friction: friction, Fc: Fc, Fs: Fs, stops: elastic,
                                         xmin: x_lo, xmax: stroke, kc: k_stop, cc: c_stop}}
   cap_face:   {type: BAP12, params: {D: D}}
   gap:        {type: BAF01, params: {D: D, c: 0 m, b: b}}
