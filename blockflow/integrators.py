@@ -6,9 +6,11 @@ SimulationError (block, variable, time).
 
 A model of more than ``SPARSE_MIN_STATES`` states gives the implicit solvers the Jacobian's
 sparsity pattern from its structure (``blockflow.sparsity``): BDF and Radau get
-``jac_sparsity`` (finite-difference columns grouped, sparse LU), LSODA its band (``ml``, ``mu``)
-when the natural state order is banded narrowly (LSODA cannot reorder); otherwise it stays
-dense.  Smaller models run exactly as before."""
+``jac_sparsity`` (finite-difference columns grouped, sparse LU), or ``jac`` by the chain rule
+through summed inputs where a dense row would need a group per state (``blockflow.chain``: a
+supply feeding many cylinders), LSODA its band (``ml``, ``mu``) when the natural state order is
+banded narrowly (LSODA cannot reorder); otherwise it stays dense.  Smaller models run exactly
+as before."""
 
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ import warnings
 import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK45, ODEintWarning, Radau, odeint, solve_ivp
 
+from .chain import chain_jacobian
 from .errors import SimulationError
 from .model import Model
 from .sparsity import bandwidths, cached_pattern, density
@@ -39,15 +42,21 @@ SPARSE_MAX_DENSITY = 0.5
 BAND_MAX_FRACTION = 1.0 / 3.0
 
 
-def jacobian_options(model: Model, solver: str) -> dict:
+def jacobian_options(model: Model, solver: str, threshold: np.ndarray | None = None) -> dict:
     """Extra arguments for the solver from the model's Jacobian pattern (empty: dense as
-    before): ``jac_sparsity`` for bdf/radau, ``ml``/``mu`` for odeint's LSODA (``lband``/
-    ``uband`` for solve_ivp's) when the band is narrow."""
+    before): for bdf/radau ``jac``, the chain rule through summed inputs (``chain``: a dense
+    supply row in a few evaluations; ``threshold``, atol / rtol per state, sets its steps),
+    where the model has such inputs and ``threshold`` is given, else ``jac_sparsity``;
+    ``ml``/``mu`` for odeint's LSODA (``lband``/``uband`` for solve_ivp's) when the band is
+    narrow."""
     n = model.n_states
     if n <= SPARSE_MIN_STATES or solver not in ("bdf", "radau", "lsoda"):
         return {}
     pattern = cached_pattern(model)
     if solver in ("bdf", "radau"):
+        jac = chain_jacobian(model, threshold) if threshold is not None else None
+        if jac is not None:
+            return {"jac": jac}
         return {"jac_sparsity": pattern} if density(pattern) <= SPARSE_MAX_DENSITY else {}
     ml, mu = bandwidths(pattern)
     if ml + mu + 1 > BAND_MAX_FRACTION * n:
@@ -331,10 +340,13 @@ def _solve_ivp(model, exp, ta, tb, y, atol, stats, t_eval, events):
     marks = np.asarray(t_eval if t_eval is not None else [], dtype=float)
     budget = _Budget(np.append(marks, tb))
     method = _counted_method(_BASES[exp.solver], budget)
-    options = jacobian_options(model, exp.solver)
+    options = jacobian_options(model, exp.solver, atol / exp.rtol)
     if "ml" in options:  # solve_ivp's LSODA names the band lband/uband
         options = {"lband": options["ml"], "uband": options["mu"]}
     rhs, calls = model.rhs, [0]
+    if "jac" in options:  # its evaluations count as rhs calls, as scipy's own columns do
+        jac = options["jac"]
+        jac.calls = calls
 
     def counted_rhs(t, yy):
         # every call counts: scipy's nfev leaves out BDF's and Radau's finite-difference

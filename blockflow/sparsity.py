@@ -34,18 +34,24 @@ VarRef = tuple[str, str]
 _CACHE_ATTR = "_blockflow_jacobian_pattern"
 
 
-def output_columns(model: Any) -> dict[VarRef, frozenset[int]]:
-    """The state columns (indices in the state vector) each block output depends on."""
+def output_columns(model: Any, split: tuple[VarRef, ...] = ()) -> dict[VarRef, frozenset[int]]:
+    """The columns each block output depends on: state indices, and ``n + k`` for the ``k``-th
+    input of ``split`` (a summed input taken as a variable of its own, ``Chain``: what flows
+    through it counts as that one column, not as its drivers' columns)."""
     f = model.flat
+    n = model.n_states
     block_cols: dict[str, list[int]] = {}
     state_cols: dict[VarRef, range] = {}
     for s in model.states:
         cols = range(s.start, s.start + s.size)
         block_cols.setdefault(s.block, []).extend(cols)
         state_cols[(s.block, s.name)] = cols
+    own = {u: n + k for k, u in enumerate(split)}
     deps: dict[VarRef, frozenset[int]] = {}
 
     def input_columns(bid: str, name: str) -> set[int]:
+        if (bid, name) in own:
+            return {own[(bid, name)]}
         out: set[int] = set()
         for producer in f.inputs[(bid, name)].drivers:
             out |= deps[producer]
@@ -72,29 +78,42 @@ def output_columns(model: Any) -> dict[VarRef, frozenset[int]]:
     return deps
 
 
-def jacobian_pattern(model: Any) -> csc_matrix:
-    """Boolean ``n x n`` matrix: entry (i, j) may be nonzero in d(dy_i/dt)/dy_j."""
+def _derivative_rows(
+    model: Any, deps: dict[VarRef, frozenset[int]], split: tuple[VarRef, ...] = ()
+) -> list[tuple[int, list[int]]]:
+    """``(state row, the columns its derivative depends on)`` for every state."""
     f = model.flat
     n = model.n_states
-    deps = output_columns(model)
+    own = {u: n + k for k, u in enumerate(split)}
     block_cols: dict[str, list[int]] = {}
     for s in model.states:
         block_cols.setdefault(s.block, []).extend(range(s.start, s.start + s.size))
-    rows: list[int] = []
-    cols: list[int] = []
-    for bid, own in block_cols.items():
+    out: list[tuple[int, list[int]]] = []
+    for bid, mine in block_cols.items():
         cls = f.classes[bid]
         used = cls.input_names() if cls.state_inputs is None else cls.state_inputs
-        depend = set(own)
+        depend = set(mine)
         for i in used:
+            if (bid, i) in own:
+                depend.add(own[(bid, i)])
+                continue
             for producer in f.inputs[(bid, i)].drivers:
                 depend |= deps[producer]
         ordered = sorted(depend)
-        for r in own:
-            rows += [r] * len(ordered)
-            cols += ordered
-    data = np.ones(len(rows), dtype=bool)
-    return csc_matrix((data, (rows, cols)), shape=(n, n), dtype=bool)
+        out += [(r, ordered) for r in mine]
+    return out
+
+
+def _boolean(rows: list[tuple[int, list[int]]], shape: tuple[int, int]) -> csc_matrix:
+    r = [i for i, cols in rows for _ in cols]
+    c = [j for _, cols in rows for j in cols]
+    return csc_matrix((np.ones(len(r), dtype=bool), (r, c)), shape=shape, dtype=bool)
+
+
+def jacobian_pattern(model: Any) -> csc_matrix:
+    """Boolean ``n x n`` matrix: entry (i, j) may be nonzero in d(dy_i/dt)/dy_j."""
+    n = model.n_states
+    return _boolean(_derivative_rows(model, output_columns(model)), (n, n))
 
 
 def cached_pattern(model: Any) -> csc_matrix:

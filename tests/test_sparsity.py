@@ -75,18 +75,25 @@ def nominals(model) -> np.ndarray:
     return np.array([s.nominal for s in model.states for _ in range(s.size)])
 
 
+def central_sides(model, t: float, y: np.ndarray):
+    """``(up, down, h)``: column j of ``up``/``down`` is the rhs with state j moved by
+    ``+h_j``/``-h_j`` (``h_j = 1e-6 max(|y_j|, nominal_j)``)."""
+    n = len(y)
+    up, down = np.zeros((n, n)), np.zeros((n, n))
+    scale = nominals(model)
+    h = 1e-6 * np.maximum(np.abs(y), scale)
+    for j in range(n):
+        plus, minus = y.copy(), y.copy()
+        plus[j] += h[j]
+        minus[j] -= h[j]
+        up[:, j], down[:, j] = model.rhs(t, plus), model.rhs(t, minus)
+    return up, down, h
+
+
 def numerical_pattern(model, t: float, y: np.ndarray) -> np.ndarray:
     """Entries a central difference moves (exactly: != between the two sides)."""
-    n = len(y)
-    seen = np.zeros((n, n), dtype=bool)
-    scale = nominals(model)
-    for j in range(n):
-        h = 1e-6 * max(abs(y[j]), scale[j])
-        up, down = y.copy(), y.copy()
-        up[j] += h
-        down[j] -= h
-        seen[:, j] = np.asarray(model.rhs(t, up)) != np.asarray(model.rhs(t, down))
-    return seen
+    up, down, _ = central_sides(model, t, y)
+    return up != down
 
 
 def random_points(model, seed: int):
