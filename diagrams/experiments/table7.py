@@ -55,35 +55,51 @@ def read_paper(path: Path = PAPER) -> dict[str, dict[str, float]]:
     }
 
 
-def write_targets(paper: dict[str, dict[str, float]], metric: str, path: Path) -> Path:
-    """The fit's target file: the S1 extension column as the metric ``ext_<metric>``, in mm."""
-    lines = [f"# Table 7, S1 extension ({PAPER.name})", f"row,ext_{metric} [mm]"]
-    lines += [f"{row},{values['ext_S1']:g}" for row, values in paper.items()]
+def paper_targets(metric: str) -> dict[str, dict[str, float]]:
+    """The fit's targets: Table 7's S1 extension column as the metric ``ext_<metric>`` (m)."""
+    return {row: {f"ext_{metric}": v["ext_S1"] * 1e-3} for row, v in read_paper().items()}
+
+
+def write_targets(targets: dict[str, dict[str, float]], path: Path) -> Path:
+    """A target file of ``targets`` (row -> metric -> SI value), written in mm."""
+    metrics = sorted({m for values in targets.values() for m in values})
+    lines = [f"# targets of the Table 7 fit ({PAPER.name} for the paper's)"]
+    lines.append(",".join(["row"] + [f"{m} [mm]" for m in metrics]))
+    for row, values in targets.items():
+        cells = [f"{values[m] * 1e3:.12g}" if m in values else "" for m in metrics]
+        lines.append(",".join([row, *cells]))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
-def options() -> tuple[dict[str, str], dict[str, Any]]:
-    """The chosen model options (``table7_options.yaml``) and where each is written."""
+def options(extra: dict[str, str] | None = None) -> tuple[dict[str, str], dict[str, Any]]:
+    """The chosen model options (``table7_options.yaml``, then ``extra``) and where each of
+    the file's is written."""
     from blockflow.fit_cli import read_set_file
 
-    return read_set_file(OPTIONS)
+    sets, origins = read_set_file(OPTIONS)
+    return {**sets, **(extra or {})}, {k: v for k, v in origins.items() if k not in (extra or {})}
 
 
 def run_fit(
-    metric: str, backend: str | None, files: Path | None = None, free: tuple[str, ...] = FREE
+    targets: dict[str, dict[str, float]],
+    backend: str | None,
+    files: Path | None = None,
+    free: tuple[str, ...] = FREE,
+    extra: dict[str, str] | None = None,
 ) -> Any:
-    """``blockflow fit`` of ``free`` to Table 7's S1 extension column; with ``files``, the
-    target file and the fit's own files are written there."""
+    """``blockflow fit`` of ``free`` to ``targets`` (row -> metric -> SI value) with the
+    options and ``extra`` overrides; with ``files``, the target file and the fit's own files
+    are written there."""
     import tempfile
 
     from blockflow.fit import fit
     from blockflow.fit_cli import report, write_outputs
 
-    sets, origins = options()
+    sets, origins = options(extra)
     with tempfile.TemporaryDirectory() as tmp:
-        target = write_targets(read_paper(), metric, Path(files or tmp) / "table7_targets.csv")
+        target = write_targets(targets, Path(files or tmp) / "table7_targets.csv")
         result = fit(
             DIAGRAM, free, target, SWEEP, sets, origins, backend=backend, progress=_progress
         )
@@ -211,7 +227,8 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    result = run_fit(a.metric, a.backend, out / "fit" if a.fit_files else None)
+    files = out / "fit" if a.fit_files else None
+    result = run_fit(paper_targets(a.metric), a.backend, files)
     check = None if a.no_python_check else python_check(result)
     (out / "table7_fit.csv").write_text(_csv(fit_table(result, a.metric, check)))
     prediction = prediction_table(result, a.metric)
