@@ -189,3 +189,36 @@ def test_the_pipeline_recovers_a_synthetic_truth():
     assert fitted["c"] == pytest.approx(c, rel=1e-4)
     assert fitted["dL"] == pytest.approx(dl, rel=1e-4)
     assert result.cost < 1e-10  # measured 5e-16
+
+
+@pytest.mark.slow  # on a cold cache the compile of the event-friction model (~50 s)
+def test_the_named_errors_with_the_load_against_the_return():
+    """table7.sweep.yaml's *_hold and *_signed with load_dir = -1 (the load opposes the return)
+    and Coulomb friction (Fs = 1.25 Fc) at 9 MPa: p_bal sits 35 kPa above ps/2, inside the
+    stiction band; the piston sticks where v first reaches 0, somewhere in the band
+    |p1 A1 - ps A2 - F_load| <= Fs, whose openings straddle the closed valve."""
+    from blockflow.fit import Evaluator
+    from blockflow.loader import load_file
+    from blockflow.sweep import sweep_file, sweep_specs
+
+    table7 = _table7()
+    c, dl, fs, ps = 2e-6, 0.090, 3.75e3, 9e6
+    extra = {"load_dir": "-1", "friction": "events", "Fc": "3 kN", "Fs": "1.25 * Fc"}
+    sets, origins = table7.options({**extra, "c": "2 um", "dL": "90 mm"})
+    node, metrics = sweep_file(table7.SWEEP)
+    spec = next(s for s in sweep_specs(node, str(table7.SWEEP)) if s.label == "A3")
+    root = load_file(DIAGRAM)
+    values = Evaluator(str(DIAGRAM), root, sets, origins, metrics, [], "compiled", None).run(
+        spec, []
+    )
+    p_bal = balance_pressure(ps, 3e6, dl, load_dir=-1.0)
+    band = (opening(p_bal - fs / A1, ps, c), opening(p_bal + fs / A1, ps, c))
+    assert band[0] < 0 < band[1]  # the frictionless rest is a fraction of a um from closed
+    for move in ("ext", "ret"):
+        # measured: ext +0.168 um, ret -0.456 um, in the band [-0.528, +0.644] um
+        assert band[0] * (1 + 1e-4) <= values[f"{move}_signed"] <= band[1] * (1 + 1e-4)
+        # the hold metric is the signed one's magnitude (the piston is at rest in the window)
+        assert values[f"{move}_hold"] == pytest.approx(abs(values[f"{move}_signed"]), rel=1e-9)
+    # each move stops on its own side of the closed valve: short of the command after the
+    # extension, beyond it (above the cap end: no stop contact) after the return
+    assert values["ext_signed"] > 0 > values["ret_signed"]
