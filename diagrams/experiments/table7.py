@@ -189,6 +189,19 @@ def prediction_table(result: Any, metric: str) -> list[list[str]]:
     return rows
 
 
+def comparison_markdown(fit_rows: list[list[str]]) -> str:
+    """Paper against the fitted model in both columns, from table7_fit.csv's rows (um)."""
+    head = ["row", "ext, paper S1", "ext, fitted", "residual", "ret, paper S1", "ret, model"]
+    cells: dict[str, dict[str, list[str]]] = {}
+    for kind, _, row, _, value, _, paper, residual in fit_rows[1:]:
+        if kind in ("fitted", "check"):
+            cells.setdefault(row, {})[kind] = [paper, value, f"{float(residual):+.1%}"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row, c in cells.items():
+        lines.append("| " + " | ".join([row, *c["fitted"], *c["check"][:2]]) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def prediction_markdown(rows: list[list[str]], result: Any, metric: str) -> str:
     fitted = ", ".join(
         f"{p.name} = {x / p.factor:.4g} {p.unit}"
@@ -230,12 +243,15 @@ def main(argv: list[str] | None = None) -> int:
     files = out / "fit" if a.fit_files else None
     result = run_fit(paper_targets(a.metric), a.backend, files)
     check = None if a.no_python_check else python_check(result)
-    (out / "table7_fit.csv").write_text(_csv(fit_table(result, a.metric, check)))
+    fit_rows = fit_table(result, a.metric, check)
+    (out / "table7_fit.csv").write_text(_csv(fit_rows))
     prediction = prediction_table(result, a.metric)
     (out / "prediction.csv").write_text(_csv(prediction))
     (out / "prediction.md").write_text(prediction_markdown(prediction, result, a.metric))
     for name in ("table7_fit.csv", "prediction.csv", "prediction.md"):
         print(f"wrote {out / name}")
+    print("Table 7 (the extension fitted, the return not), um:")
+    print(comparison_markdown(fit_rows))
     print((out / "prediction.md").read_text())
     return 0
 
