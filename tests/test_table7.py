@@ -30,7 +30,7 @@ TABLE7_S1 = {5: (0.00034, 0.0039), 7: (0.0007, 0.0033), 9: (0.0005, 0.002)}
 D, D_ROD = 0.160, 0.100
 A1 = math.pi / 4 * D**2
 A2 = math.pi / 4 * (D**2 - D_ROD**2)
-#: the cap-end stop of table7_options.yaml: a flat circular contact, k = 2 a E*, steel on steel
+#: the cap-end stop of table7_options.yml: a flat circular contact, k = 2 a E*, steel on steel
 K_STOP = 2 * (D / 2) * 210e9 / (2 * (1 - 0.3**2))
 
 
@@ -165,7 +165,7 @@ def test_coulomb_friction_holds_the_piston_in_its_band_on_both_backends():
 
 @pytest.mark.slow  # ~35 fit evaluations of 3 compiled runs: 25-40 s CPU
 def test_the_pipeline_recovers_a_synthetic_truth():
-    """Targets made by the chosen model (table7_options.yaml) at known c and dL, both columns,
+    """Targets made by the chosen model (table7_options.yml) at known c and dL, both columns,
     are fitted back from the benchmark's start (5 um, 80 mm) through table7.run_fit, and the
     fitted model's errors are the closed form's at the truth."""
     import blockflow

@@ -4,7 +4,7 @@
                                            [--backend compiled] [--no-python-check]
 
 Fits the globals the paper does not give (``c``, ``dL``) of the Fig. 11 model, with the
-options of ``table7_options.yaml``, to Table 7's S1 extension column (``table7_paper.csv``, rows
+options of ``table7_options.yml``, to Table 7's S1 extension column (``table7_paper.csv``, rows
 A1-A3 of ``table7.sweep.yaml``) with ``blockflow fit``, then predicts experiments B (9 MPa
 supply; load 3/5/7 MPa) and C (5 MPa; 200/400/600 Hz) at the fitted values alone.  Writes into
 ``./table7/`` unless told otherwise; the committed files are regenerated only on purpose, with
@@ -34,7 +34,7 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 DIAGRAM = HERE.parent / "fig11_signal_feedback.yaml"
 SWEEP = HERE / "table7.sweep.yaml"
-OPTIONS = HERE / "table7_options.yaml"
+OPTIONS = HERE / "table7_options.yml"
 PAPER = HERE / "table7_paper.csv"
 FREE = ("c=0.5um..20um", "dL=20mm..140mm")
 METRICS = ("hold", "after", "signed")
@@ -74,7 +74,7 @@ def write_targets(targets: dict[str, dict[str, float]], path: Path) -> Path:
 
 
 def options(extra: dict[str, str] | None = None) -> tuple[dict[str, str], dict[str, Any]]:
-    """The chosen model options (``table7_options.yaml``, then ``extra``) and where each of
+    """The chosen model options (``table7_options.yml``, then ``extra``) and where each of
     the file's is written."""
     from blockflow.fit_cli import read_set_file
 
@@ -209,7 +209,7 @@ def prediction_markdown(rows: list[list[str]], result: Any, metric: str) -> str:
     )
     head = [
         f"Experiments B and C predicted by the Fig. 11 model fitted to Table 7's S1 extension "
-        f"column ({fitted}; options: table7_options.yaml). Positioning error `{metric}` "
+        f"column ({fitted}; options: table7_options.yml). Positioning error `{metric}` "
         "(table7.sweep.yaml) after the 3 mm extension (ext) and the return (ret), in um.",
         "",
         "| " + " | ".join(rows[0]) + " |",

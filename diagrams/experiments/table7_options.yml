@@ -1,5 +1,6 @@
 # The model options chosen for the Table 7 fit (diagrams/experiments/README.md says why), as a
 # value file for fig11: blockflow run|fit diagrams/fig11_signal_feedback.yaml --set-file THIS.
+# (.yml, not .yaml: the tests take every diagrams/**/*.yaml but *.sweep.yaml for a diagram.)
 # The load opposes the extension, as Table 7's column headers read (the paper's words read the
 # other way; shared/spec/paper-table7.md).
 load_dir: 1
