@@ -24,8 +24,10 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import shlex
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -48,15 +50,15 @@ SETTLED_SPEED = 1e-8  # m/s
 UM = 1e6
 
 
-def sweep(study: str, out: Path, jobs: int) -> list[dict[str, str]]:
+def sweep(study: str, sweeps: Path, jobs: int) -> list[dict[str, str]]:
     """``blockflow sweep`` of one study's file, metrics only; the rows of its summary.csv."""
-    folder = out / "sweeps" / study
+    folder = sweeps / study
     cmd = [sys.executable, "-m", "blockflow", "sweep", str(FIG11)]
     cmd += ["--sweep-file", str(HERE / f"{study}.sweep.yaml"), "--backend", "compiled"]
     cmd += ["--no-traces", "--jobs", str(jobs), "--out", str(folder)]
     for name, value in COMMON.items():
         cmd += ["--set", f"{name}={value}"]
-    print(f"{study}: {' '.join(cmd[2:])}", file=sys.stderr)
+    print(f"{study}: {shlex.join(['blockflow', *cmd[3:]])}", file=sys.stderr)
     # a failed run makes the sweep exit 1 after writing the summary of every run: read it anyway
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / "sweep.log", "w") as log:
@@ -161,15 +163,22 @@ def agreement(table: list[dict[str, object]]) -> str:
     Fs > Fc: how many rest inside the stiction band [band_lo, band_hi]; what was left out."""
     done = [r for r in table if r["settled"] == "yes" and r["status"] != "failed"]
     coulomb = [r for r in done if r["Fs_kN"] == r["Fc_kN"] or r["status"] == "rerun"]
-    worst = {
-        m: max((abs(float(r[f"d_{m}_um"])) for r in coulomb), default=math.nan)
-        for m in ("ext", "ret")
-    }
+
+    def worst(rows, m):
+        return max((abs(float(r[f"d_{m}_um"])) for r in rows), default=math.nan)
+
+    exact = [r for r in coulomb if r["status"] == "ok"]
     text = (
-        f"{len(table)} runs; over the {len(coulomb)} settled ones with Fs = Fc the largest "
-        f"|simulated - predicted| is {worst['ext']:.2g} um after the extension and "
-        f"{worst['ret']:.2g} um after the retraction"
+        f"{len(table)} runs; over the {len(exact)} settled ones with Fs = Fc the largest "
+        f"|simulated - predicted| is {worst(exact, 'ext'):.2g} um after the extension and "
+        f"{worst(exact, 'ret'):.2g} um after the retraction"
     )
+    reruns = [r for r in coulomb if r["status"] == "rerun"]
+    if reruns:
+        text += (
+            f"; {len(reruns)} settled runs were run again with Fs = 1.001 Fc after a compiled "
+            f"stall: {worst(reruns, 'ext'):.2g} um and {worst(reruns, 'ret'):.2g} um"
+        )
     stiction = [r for r in done if r not in coulomb]
     if stiction:
         slack = 1e-3  # um: a rest at a band edge, within the integration tolerance
@@ -184,9 +193,6 @@ def agreement(table: list[dict[str, object]]) -> str:
             f"; of the {2 * len(stiction)} rests of the {len(stiction)} settled runs with "
             f"Fs > Fc, {inside} lie inside the stiction band x(p_bal -/+ Fs/A1)"
         )
-    reruns = sum(r["status"] == "rerun" for r in table)
-    if reruns:
-        text += f"; {reruns} run again with Fs = 1.001 Fc after a compiled stall"
     left = len(table) - len(done)
     if left:
         text += f"; {left} not settled or failed (listed with their status)"
@@ -280,6 +286,17 @@ def figure_friction(table, plt, path: Path) -> None:
         band = [float(r["band_um"]) for r in base]
         ax.plot(fc, [x_bal + b for b in band], "r:", lw=0.8, label="x_bal +- Fc/(A1 Kp)")
         ax.plot(fc, [x_bal - b for b in band], "b:", lw=0.8)
+        wide = sorted(
+            (r for r in rows if abs(float(r["Fs_kN"]) - 2 * float(r["Fc_kN"])) < 1e-9),
+            key=lambda r: r["Fc_kN"],
+        )
+        ax.fill_between(
+            _column(wide, "Fc_kN"),
+            _column(wide, "band_lo_um"),
+            _column(wide, "band_hi_um"),
+            color="0.85",
+            label="stiction band x(p_bal -/+ Fs/A1), Fs = 2 Fc",
+        )
         for ratio, marker in ((1.0, "o"), (1.5, "^"), (2.0, "s")):
 
             def pick(r, ratio=ratio):
@@ -310,12 +327,14 @@ def figure_viscosity(table, plt, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 4.6))
     clearances = sorted({float(r["gap_c_um"]) for r in table})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    temps = [TEMPERATURES[0] + 0.5 * k for k in range(2 * (TEMPERATURES[-1] - TEMPERATURES[0]) + 1)]
     for cp, color in zip(clearances, colors, strict=False):
         rows = sorted((r for r in table if float(r["gap_c_um"]) == cp), key=lambda r: r["T_C"])
         t = _column(rows, "T_C")
         label = "sealed piston" if cp == 0 else f"piston clearance {cp:g} um"
-        ax.plot(t, _column(rows, "pred_ext_um"), "-", color=color, label=label)
-        ax.plot(t, _column(rows, "pred_ret_um"), "--", color=color)
+        curves = [predicted_at(cp * 1e-6, float(rows[0]["Fc_kN"]) * 1e3, tc) for tc in temps]
+        ax.plot(temps, [e * UM for e, _ in curves], "-", color=color, label=label)
+        ax.plot(temps, [r * UM for _, r in curves], "--", color=color)
         ax.plot(t, _column(rows, "sim_ext_um"), "o", color=color, mfc="none")
         ax.plot(t, _column(rows, "sim_ret_um"), "s", color=color, mfc="none")
     ax.set(xlabel="oil temperature [C] (ISO VG 46, ASTM D341)", ylabel="hold error e [um]")
@@ -330,6 +349,25 @@ def figure_viscosity(table, plt, path: Path) -> None:
     plt.close(fig)
 
 
+def predicted_at(gap_c: float, fc: float, t_celsius: float) -> tuple[float, float]:
+    """hold_error's (ext, ret) for fig11 with this piston clearance, Fc and oil temperature."""
+    from dataclasses import replace
+
+    from blockflow.diagram import load_diagram
+
+    key = (gap_c, fc)
+    if key not in _BASE:
+        d = load_diagram(str(FIG11), {**COMMON, "gap.c": f"{gap_c} m", "Fc": f"{fc} N"})
+        _BASE[key] = (he.problem_from_diagram(d), d.instances["gap"].params)
+    pr, gap = _BASE[key]
+    mu = gap["rho"] * he.iso_vg46_viscosity(t_celsius)
+    g = he.piston_leak_conductance(gap["D"], gap_c, gap["L"], mu, gap["ecc"]) if gap_c else 0.0
+    p = he.predict(replace(pr, g=g))
+    return p.ext, p.ret
+
+
+_BASE: dict = {}
+
 FIGURES = {"grid": figure_grid, "friction": figure_friction, "viscosity": figure_viscosity}
 
 
@@ -339,6 +377,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--studies", default=",".join(STUDIES), help="comma-separated subset")
+    ap.add_argument(
+        "--sweeps", help="keep the sweeps' folders (summary.csv, sweep.log) here (default: none)"
+    )
     a = ap.parse_args(argv)
     out = Path(a.out)
     studies = [s.strip() for s in a.studies.split(",") if s.strip()]
@@ -355,13 +396,15 @@ def main(argv: list[str] | None = None) -> int:
             import matplotlib.pyplot as plt
         except ImportError:
             print("matplotlib missing: pip install -e '.[plot]' for the figures", file=sys.stderr)
-    for study in studies:
-        table = compare(study, sweep(study, out, a.jobs))
-        md = write_tables(study, table, out)
-        print(f"{md}: {agreement(table)}")
-        if plt is not None:
-            FIGURES[study](table, plt, out / f"{study}.png")
-            print(f"wrote {out / f'{study}.png'}")
+    with tempfile.TemporaryDirectory() as tmp:
+        sweeps = Path(a.sweeps) if a.sweeps else Path(tmp)
+        for study in studies:
+            table = compare(study, sweep(study, sweeps, a.jobs))
+            md = write_tables(study, table, out)
+            print(f"{md}: {agreement(table)}")
+            if plt is not None:
+                FIGURES[study](table, plt, out / f"{study}.png")
+                print(f"wrote {out / f'{study}.png'}")
     return 0
 
 
