@@ -266,7 +266,7 @@ def test_with_stiction_the_rest_stays_inside_the_static_band():
     # 7.014] um (measured 2.3e-3 um inside its upper edge)
     assert abs(ret - pred.ret) > 1e-6
     for e in (ext, ret):
-        assert pred.ret_stiction - 1e-9 <= e <= pred.ext_stiction + 1e-9
+        assert pred.band_lo - 1e-9 <= e <= pred.band_hi + 1e-9
 
 
 @pytest.mark.xfail(

@@ -41,9 +41,11 @@ regularisation below ``dp_tr`` plays no part: both edges see MPa).
    ``x(p)`` is the opening with ``Q(x, p) = 0``; linearised, ``e = x_bal +/- delta`` with the
    dead band ``delta = Fc / (A1 Kp)``.  Both errors are measured as ``x_m - x_p``: the
    extension ends with the piston short of the command by more, the retraction by less.
-   Stiction ``Fs > Fc`` does not move the rest of a slow approach (it is the sliding
-   equilibrium), but widens the band in which a piston halted by a dynamic overshoot stays
-   stuck: ``x(p_bal + Fs/A1)`` and ``x(p_bal - Fs/A1)`` bound the rest from outside.
+   Stiction ``Fs > Fc`` widens the band in which a stopped piston stays stuck to
+   ``[x(p_bal - Fs/A1), x(p_bal + Fs/A1)]`` (``band_lo``, ``band_hi``): the piston stick-slips
+   during the ramp (the lightly damped hydraulic mode brings v to 0 before the sliding
+   equilibrium) and the move ends wherever it last sticks, anywhere in that band; ``ext`` and
+   ``ret`` are then no prediction, the band is the bound every rest obeys.
 4. Laminar leak: ``x(p)`` in closed form.  With ``lam = g (ps - p)/K``, at ``x = 0`` the cap
    fills when ``Q0 = c (sqrt(ps-p) - sqrt(p)) + lam > 0``; then the opening is negative,
    ``x = -sqrt((c sqrt(ps-p) + lam)^2 / p - c^2)``; otherwise ``x = sqrt((c sqrt(p) - lam)^2 /
@@ -109,8 +111,8 @@ class HoldPrediction:
     band: float  # linearised dead band Fc / (A1 Kp)
     ext: float  # error after an extension: x(p_bal + Fc/A1)
     ret: float  # error after a retraction: x(p_bal - Fc/A1)
-    ext_stiction: float  # outer bound with Fs: x(p_bal + Fs/A1)
-    ret_stiction: float  # outer bound with Fs: x(p_bal - Fs/A1)
+    band_hi: float  # the stiction band's upper edge x(p_bal + Fs/A1) (NaN: beyond the supply)
+    band_lo: float  # its lower edge x(p_bal - Fs/A1)
 
 
 def balance_pressure(pr: HoldProblem) -> float:
@@ -184,8 +186,8 @@ def predict(pr: HoldProblem) -> HoldPrediction:
         band=pr.Fc / (pr.A1 * kp) if kp > 0.0 else math.inf,
         ext=rest_opening(pr, p_bal + pr.Fc / pr.A1),
         ret=rest_opening(pr, p_bal - pr.Fc / pr.A1),
-        ext_stiction=_bound(pr, p_bal + pr.Fs / pr.A1),
-        ret_stiction=_bound(pr, p_bal - pr.Fs / pr.A1),
+        band_hi=_bound(pr, p_bal + pr.Fs / pr.A1),
+        band_lo=_bound(pr, p_bal - pr.Fs / pr.A1),
     )
 
 
@@ -287,10 +289,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"stiffness A1 Kp            {pr.A1 * pred.Kp * 1e-3 * 1e-6:.4f} kN/um")
     print(f"dead band Fc/(A1 Kp)       {pred.band * um:.4f} um  (Fc = {pr.Fc:g} N)")
     for move, e, bound in (
-        ("extension ", pred.ext, pred.ext_stiction),
-        ("retraction", pred.ret, pred.ret_stiction),
+        ("extension ", pred.ext, pred.band_hi),
+        ("retraction", pred.ret, pred.band_lo),
     ):
-        print(f"error after {move}     {e * um:.4f} um  (stiction bound {bound * um:.4f} um)")
+        print(f"error after {move}     {e * um:.4f} um  (stiction band edge {bound * um:.4f} um)")
     print(f"piston leak conductance g  {pr.g:.4g} m^3/(s Pa)")
     return 0
 

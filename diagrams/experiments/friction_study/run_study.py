@@ -140,8 +140,8 @@ def compare(study: str, rows: list[dict[str, str]]) -> list[dict[str, object]]:
             "sim_ret_um": sim["e_ret"] * UM,
             "d_ext_um": (sim["e_ext"] - p.ext) * UM,
             "d_ret_um": (sim["e_ret"] - p.ret) * UM,
-            "band_lo_um": p.ret_stiction * UM,
-            "band_hi_um": p.ext_stiction * UM,
+            "band_lo_um": p.band_lo * UM,
+            "band_hi_um": p.band_hi * UM,
         }
         table.append(line)
     return table
