@@ -43,8 +43,8 @@ regularisation below ``dp_tr`` plays no part: both edges see MPa).
    extension ends with the piston short of the command by more, the retraction by less.
    Stiction ``Fs > Fc`` widens the band in which a stopped piston stays stuck to
    ``[x(p_bal - Fs/A1), x(p_bal + Fs/A1)]`` (``band_lo``, ``band_hi``): the piston stick-slips
-   during the ramp (the lightly damped hydraulic mode brings v to 0 before the sliding
-   equilibrium) and the move ends wherever it last sticks, anywhere in that band; ``ext`` and
+   during the ramp (the friction drops from Fs to Fc at each breakaway) and the move ends
+   wherever it last sticks, anywhere in that band; ``ext`` and
    ``ret`` are then no prediction, the band is the bound every rest obeys.
 4. Laminar leak: ``x(p)`` in closed form.  With ``lam = g (ps - p)/K``, at ``x = 0`` the cap
    fills when ``Q0 = c (sqrt(ps-p) - sqrt(p)) + lam > 0``; then the opening is negative,
