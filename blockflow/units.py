@@ -19,6 +19,7 @@ from typing import Any
 import pint
 from pint import pint_eval
 
+from .angles import check_angle
 from .errors import suggest
 from .unit_text import pretty
 
@@ -62,6 +63,7 @@ def registry() -> pint.UnitRegistry:
     # hydraulic engineers write these; pint lacks or spells them differently
     ureg.define("lpm = liter / minute = Lpm")
     ureg.define("cc = centimeter ** 3")
+    ureg.define("@alias revolution = rev")
     return ureg
 
 
@@ -447,7 +449,8 @@ def to_si(q: pint.Quantity, unit: str) -> float:
 
     A signal (unit ``""``) takes any unit and is converted to SI base units; a pure number (unit
     ``"1"``) takes a bare number or a dimensionless one (``50 %``); any other unit needs a value
-    of its dimension (``1 deg`` is no time)."""
+    of its dimension (``1 deg`` is no time) and its power of angle (``25 Hz`` is no speed in
+    rad/s: ``blockflow.angles``)."""
     ureg = registry()
     bare = q.units == ureg.dimensionless
     try:
@@ -466,6 +469,7 @@ def to_si(q: pint.Quantity, unit: str) -> float:
             value = q.magnitude
         else:
             value = q.to(unit).magnitude
+            check_angle(q, unit)
         value = float(value)
     except pint.DimensionalityError:
         got = f"{q:~P}" if not bare else str(q.magnitude)

@@ -1,7 +1,7 @@
 """Parameter branches of the supply blocks: the fixed displacement pump PU001 and the relief
 valve RV000 (issue 10's shared supply), each against a closed form.
 
-PU001: the flow ``eta_v Dp n / (2 pi)`` with the units a diagram writes (``cm**3``, ``rpm``),
+PU001: the flow ``eta_v Dp n / (2 pi)`` with the units a diagram writes (``cm**3/rev``, ``rpm``),
 the torque's pumping and motoring branches, the shaft power; a pump filling a closed chamber
 (pressure linear in time).  RV000: both laws at known pressures (closed, the opening cubics,
 the linear and square-root laws), value and slope continuity at both ends of the opening
@@ -52,7 +52,7 @@ def test_pu001_fills_a_closed_chamber_linearly_with_diagram_units():
     p = p0 + beta q t / V0; the units of the diagram (cm**3 per revolution, rpm) are SI here."""
     tr = run(
         "  tank: {type: TK000}\n"
-        "  pump: {type: PU001, params: {Dp: 10 cm**3, n: 1500 rpm, eta_v: 0.9}}\n"
+        "  pump: {type: PU001, params: {Dp: 10 cm**3/rev, n: 1500 rpm, eta_v: 0.9}}\n"
         "  line: {type: HV000, params: {V0: 1 L, p0: 1 MPa}}\n",
         "[tank.1 -> pump.1, pump.2 -> line.1]",
         t_end=0.02,
@@ -145,7 +145,7 @@ def supply_run(law: str, p0: float, t_end: float) -> tuple:
     """A 10 cm^3 / 1500 rpm pump (2.5e-4 m^3/s) into a 2 L line protected by the valve."""
     tr = run(
         "  tank: {type: TK000}\n"
-        "  pump: {type: PU001, params: {Dp: 10 cm**3, n: 1500 rpm}}\n"
+        "  pump: {type: PU001, params: {Dp: 10 cm**3/rev, n: 1500 rpm}}\n"
         f"  line: {{type: HV000, params: {{V0: 2 L, p0: {p0} Pa}}}}\n"
         f"  relief: {{type: RV000, params: {{p_crack: {P_CRACK} Pa, grad: {GRAD} m**3/s/Pa,"
         f" law: {law}, dp_nom: {DP_NOM} Pa, dp_tr: {DP_TR} Pa}}}}\n",

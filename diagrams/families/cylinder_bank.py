@@ -91,10 +91,11 @@ def cylinder_bank(n: int) -> str:
     lines += ["fluid: " + _flow(fig["fluid"]), "blocks:", "  # the shared supply"]
     supply = {
         "tank": {"type": "TK000"},
-        # q = Dp n / (2 pi): Dp per revolution from the flow per cylinder and the speed
+        # the displacement per revolution from the flow per cylinder and the speed (pint keeps
+        # the revolution: L/min over rev/min is L/rev)
         "pump": {
             "type": "PU001",
-            "params": {"Dp": "2 * pi * n_cyl * q_cyl / n_pump", "n": "n_pump"},
+            "params": {"Dp": "n_cyl * q_cyl / n_pump", "n": "n_pump"},
         },
         "line": {"type": "HV000", "params": {"V0": "n_cyl * V_cyl", "p0": "ps"}},
         "relief": {

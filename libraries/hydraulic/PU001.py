@@ -34,12 +34,12 @@ class FixedDisplacementPump(Block):
     Constant speed and efficiencies, no leakage that depends on pressure, no flow ripple, no
     inertia; the delivered flow does not depend on the pressures (an ideal flow source), so it
     must feed a chamber (HV000/BHC11) protected by a relief valve (RV000).  ``Dp`` is per
-    revolution: write ``10 cm**3`` (``cm**3/rev`` would be read per radian, 2 pi smaller);
-    the speed in ``rpm`` or ``rad/s``.
+    revolution, as AMESim's cc/rev: write ``10 cm**3/rev`` (``10 cm**3`` is refused, it carries no
+    angle; so is ``25 Hz`` for the speed), the speed in ``rpm``, ``rev/min`` or ``rad/s``.
 
     Example
     -------
-    ``pump: {type: PU001, params: {Dp: 10 cm**3, n: 1500 rpm, eta_v: 0.95}}`` with
+    ``pump: {type: PU001, params: {Dp: 10 cm**3/rev, n: 1500 rpm, eta_v: 0.95}}`` with
     ``tank.1 -> pump.1`` and ``pump.2 -> line.1``.
     """
 
@@ -69,7 +69,13 @@ class FixedDisplacementPump(Block):
         Internal("P", "W", "shaft power T n"),
     )
     params = (
-        Param("Dp", "m**3", 1e-5, "displacement per revolution (write e.g. '10 cm**3')", gt=0.0),
+        Param(
+            "Dp",
+            "m**3/rev",
+            1e-5,
+            "displacement per revolution (write e.g. '10 cm**3/rev')",
+            gt=0.0,
+        ),
         Param("n", "rad/s", 50.0 * math.pi, "shaft speed (write e.g. '1500 rpm')", ge=0.0),
         Param("eta_v", "1", 1.0, "volumetric efficiency", gt=0.0, le=1.0),
         Param("eta_m", "1", 1.0, "mechanical (hydro-mechanical) efficiency", gt=0.0, le=1.0),
