@@ -15,12 +15,34 @@ from pathlib import Path
 
 from .errors import BlockflowError
 
+#: where the Vulkan loader looks for drivers (ICD manifests), and the variables that override it
+VULKAN_ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
+VULKAN_ICD_ENV = ("VK_ICD_FILENAMES", "VK_DRIVER_FILES", "VK_ADD_DRIVER_FILES")
+NO_VULKAN = (
+    "no Vulkan driver is installed (no ICD manifest in {dirs}); the headless viewer draws "
+    "through Vulkan: install Debian's mesa-vulkan-drivers (.ci/install-viewer.sh)"
+)
+
+
+def vulkan_driver_present() -> bool:
+    """Whether the Vulkan loader can find a driver (a CPU one such as Mesa's lavapipe will do).
+    Without one the viewer falls back to OpenGL and panics at its first frame."""
+    if any(os.environ.get(v) for v in VULKAN_ICD_ENV):
+        return True
+    return any(Path(d).is_dir() and any(Path(d).glob("*.json")) for d in VULKAN_ICD_DIRS)
+
+
+def no_vulkan_message() -> str:
+    return NO_VULKAN.format(dirs=", ".join(VULKAN_ICD_DIRS))
+
 
 def screenshot(rrd: str | Path, png: str | Path, wait: float = 12.0) -> Path:
     """Load ``rrd`` in a headless viewer, give it ``wait`` seconds to draw, save ``png``."""
     rrd, png = Path(rrd), Path(png)
     if not rrd.is_file():
         raise BlockflowError(f"{rrd}: no such recording")
+    if not vulkan_driver_present():
+        raise BlockflowError(f"cannot take a screenshot: {no_vulkan_message()}")
     import rerun as rr
 
     from .rerun_export import viewer_executable

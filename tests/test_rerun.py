@@ -29,6 +29,7 @@ from blockflow.rerun_export import (
     runs_to_rerun,
     viewer_executable,
 )
+from blockflow.rerun_screenshot import no_vulkan_message, vulkan_driver_present
 from blockflow.trace import Trace
 
 rr = pytest.importorskip("rerun")
@@ -391,6 +392,10 @@ def test_blockflow_import_does_not_import_rerun():
 
 
 # ---- the real viewer -------------------------------------------------------------------------
+#: without a Vulkan driver the viewer falls back to OpenGL and panics at its first frame
+needs_vulkan = pytest.mark.skipif(not vulkan_driver_present(), reason=no_vulkan_message())
+
+
 def _curve_coverage(cell: np.ndarray) -> float:
     """Share of the cell's pixel columns crossed by a curve (a strongly coloured pixel).
 
@@ -464,6 +469,7 @@ def _screenshots(rrd: Path, shot: Path):
 
 
 @pytest.mark.viewer
+@needs_vulkan
 def test_headless_viewer_renders_every_view(tmp_path):
     from PIL import Image
 
@@ -485,6 +491,7 @@ def test_headless_viewer_renders_every_view(tmp_path):
 
 
 @pytest.mark.viewer
+@needs_vulkan
 def test_spawn_with_display_streams_to_the_viewer(lag_trace, tmp_path, monkeypatch, capsys):
     """``--spawn`` with a display: the recording reaches a running viewer (here a headless one
     on a free port) with its views, and the --rrd file is written as well."""
@@ -519,6 +526,7 @@ def test_spawn_with_display_streams_to_the_viewer(lag_trace, tmp_path, monkeypat
 
 
 @pytest.mark.viewer
+@needs_vulkan
 def test_view_screenshot_command_renders_the_views(tmp_path):
     """``blockflow view FILE --screenshot PNG`` (what the README's picture comes from)."""
     from PIL import Image
