@@ -281,8 +281,8 @@ def distribution(name: str, node: Node, problems: list[Problem]) -> Distribution
         )
         return None
     try:
-        parts = _split(kind, rest)
-        a, b, unit = _pair(parts)
+        parts = split_values(kind, rest)
+        a, b, unit = pair_si(parts)
     except ValueError as exc:  # a UnitProblem too (a ValueError), with its hint
         hint = getattr(exc, "hint", None)
         problems.append(_bad(f"{name!r}: {exc}", node.loc, FORMS[kind], repr(text), hint))
@@ -301,7 +301,7 @@ def distribution(name: str, node: Node, problems: list[Problem]) -> Distribution
     return Distribution(name, kind, a, b, unit, node.loc)
 
 
-def _split(kind: str, rest: str) -> list[str]:
+def split_values(kind: str, rest: str) -> list[str]:
     """The two values of ``rest``: around ``..`` (uniform), ``+-``/``±``/``,`` (normal,
     lognormal), else where the second number starts (``5 um 0.5 um``)."""
     seps = ("..",) if kind == "uniform" else ("+-", "±", ",")
@@ -320,13 +320,13 @@ def _split(kind: str, rest: str) -> list[str]:
     raise ValueError("two values, MEAN and SD")
 
 
-def _pair(parts: list[str]) -> tuple[float, float, str]:
+def pair_si(parts: list[str]) -> tuple[float, float, str]:
     """Both values in SI and their SI unit; a bare number takes the other's unit."""
     from .signal_units import spelling
     from .units import quantity
 
     qa, qb = (quantity(p) for p in parts)  # a UnitProblem names what it cannot read
-    bare_a, bare_b = (_bare(q, p) for q, p in zip((qa, qb), parts, strict=True))
+    bare_a, bare_b = (is_bare_number(q, p) for q, p in zip((qa, qb), parts, strict=True))
     if bare_a and not bare_b:
         qa = qa.magnitude * qb.units
     elif bare_b and not bare_a:
@@ -343,7 +343,7 @@ def _pair(parts: list[str]) -> tuple[float, float, str]:
     return a, b, "" if unit == "1" else unit
 
 
-def _bare(q: Any, text: str) -> bool:
+def is_bare_number(q: Any, text: str) -> bool:
     return bool(_NUMBER.fullmatch(text.strip())) and q.dimensionless
 
 

@@ -30,7 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .designs import _bare, _pair, _split  # the sweep's one reading of 'LOW .. HIGH'
+# the sweep's one reading of 'LOW .. HIGH'
+from .designs import is_bare_number, pair_si, split_values
 from .errors import BlockflowError, Location, Problem, suggest
 from .loader import Node, load_file
 from .sweep import RunSpec, check_sweep_values, sweep_file, sweep_specs
@@ -142,13 +143,13 @@ def parse_free(text: str, d: Any) -> FreeParam:
         raise _bad_free(text, msg, "a global with a numeric value", repr(q))
     bounds, at, start_text = rest.rpartition("@") if "@" in rest else (rest, "", "")
     try:
-        parts = _split("uniform", bounds)
-        low, high, unit = _pair(parts)
+        parts = split_values("uniform", bounds)
+        low, high, unit = pair_si(parts)
     except ValueError as exc:  # UnitProblem too: the bound it cannot read
         hint = getattr(exc, "hint", None) or "LOW..HIGH with units (2um..10um, 60..120 mm)"
         raise _bad_free(text, f"bounds: {exc}", FREE_FORM, repr(bounds), hint) from None
     shown = [quantity(x) for x in parts]
-    written = [s for s, x in zip(shown, parts, strict=True) if not _bare(s, x)]
+    written = [s for s, x in zip(shown, parts, strict=True) if not is_bare_number(s, x)]
     if written and written[-1].dimensionality != q.dimensionality:
         got = f"{bounds} ({written[-1].dimensionality})"
         msg = f"{name!r} is {q.magnitude:g} {q.units:~P} in the diagram ({q.dimensionality})"
@@ -161,7 +162,7 @@ def parse_free(text: str, d: Any) -> FreeParam:
     if start_text:
         try:
             qs = quantity(start_text)
-            bare = _bare(qs, start_text)
+            bare = is_bare_number(qs, start_text)
             if not bare and qs.dimensionality != q.dimensionality:
                 raise UnitProblem(f"START is not of the dimension of {name!r} ({q:~P})")
             si = float(qs.magnitude) * (factor if written else 1.0)  # bare: as the bounds
