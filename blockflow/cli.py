@@ -161,7 +161,7 @@ def _check_views(d: Any, names: Sequence[str]) -> None:
     """The diagram's ``views:`` section against the names (and units) a run records (a
     DiagramError)."""
     if d.views is not None:
-        from .rerun_export import expected_units, parse_views
+        from .views import expected_units, parse_views
 
         parse_views(d.views, names, units=expected_units(d, names))
 

@@ -23,7 +23,7 @@ from .errors import BlockflowError, suggest
 from .trace import TRACE_SUFFIXES, Trace, atomic_output, check_output
 
 if TYPE_CHECKING:
-    from .rerun_export import View
+    from .views import View
 
 __all__ = ["QUANTITY", "display_unit", "plot_file", "plot_traces", "save_figure", "time_unit"]
 
@@ -67,7 +67,7 @@ def _units(runs: Sequence[tuple[str, Trace]]) -> dict[str, str]:
 def diagram_views(runs: Sequence[tuple[str, Trace]]) -> list[View] | None:
     """The ``views:`` of the diagram that produced the first run (kept in a .npz result, not in
     a .csv), checked against its variables and units; None when it has none."""
-    from .rerun_export import parse_views
+    from .views import parse_views
 
     tr = runs[0][1]
     spec = tr.diagram.get("views") if isinstance(tr.diagram, dict) else None
@@ -192,7 +192,7 @@ def load_results(result: str | Path) -> tuple[list[tuple[str, Trace]], list[Path
         d = load_diagram(str(path))
         tr = run(d)
         if d.views is not None:  # located problems (file:line), which the trace's copy lacks
-            from .rerun_export import parse_views
+            from .views import parse_views
 
             parse_views(d.views, tr.names, units=tr.units)
         return [(d.name or path.stem, tr)], input_files(d)

@@ -22,7 +22,6 @@ import blockflow
 from blockflow import DiagramError, load_diagram
 from blockflow.cli import main
 from blockflow.rerun_export import (
-    QUANTITY_VIEWS,
     entity_path,
     export_run,
     grid_columns,
@@ -31,6 +30,7 @@ from blockflow.rerun_export import (
 )
 from blockflow.rerun_screenshot import no_vulkan_message, vulkan_driver_present
 from blockflow.trace import Trace
+from blockflow.views import QUANTITY_VIEWS
 
 rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
