@@ -3,7 +3,7 @@
     blockflow fit D.yaml --sweep-file S.yaml --target T.csv --free c=2um..10um --free dL=60mm..120mm
 
 The sweep gives the runs (its rows) and the metrics; the target file
-(``blockflow.fit_cli.read_targets``) gives, per run label, the target of some metrics.  The
+(``blockflow.fit_targets.read_targets``) gives, per run label, the target of some metrics.  The
 free parameters are globals of the diagram with bounds (``NAME=LOW..HIGH[@START]``, values
 with units).
 ``scipy.optimize.least_squares`` ('trf', bounded) moves them in their range scaled to
@@ -33,23 +33,20 @@ import numpy as np
 # the sweep's one reading of 'LOW .. HIGH'
 from .designs import is_bare_number, pair_si, split_values
 from .errors import BlockflowError, Location, Problem, suggest
+from .fit_stats import Statistics, doubled_step_jacobian, statistics
 from .loader import Node, load_file
 from .sweep import RunSpec, check_sweep_values, sweep_file, sweep_specs
 from .trace import MAX_TRACE_VALUES
 from .unit_text import pretty
 
 if TYPE_CHECKING:
-    from .fit_cli import Targets
+    from .fit_targets import Targets
 
 #: a Jacobian column (or a singular value of the column-normalised Jacobian) not above this
 #: fraction of the largest marks a parameter as not identifiable: the columns are forward
 #: differences of runs accurate to ~1e-7 relative (a parameter in the ODE but in no metric still
 #: moves LSODA's steps: 5e-7 of the largest column on the test diagram), which is ~1e-4 of a
 #: column at a step of 1e-3; as is a column that changes by its own size when the step is
-#: doubled (noise, not a dependence)
-RCOND = 1e-4
-#: a component of a near-null vector above this takes part in the undetermined combination
-NULL_SHARE = 0.1
 RESIDUAL_MODES = ("relative", "absolute", "log")
 DEFAULT_DIFF_STEP = 1e-3
 
@@ -192,20 +189,6 @@ class Residual:
 
 
 @dataclass
-class Statistics:
-    """At the solution: standard errors (SI; inf: not identifiable, nan: no degree of
-    freedom), correlations (nan for the parameters that are not identifiable), why a
-    parameter is not identifiable, the residual variance and the degrees of freedom."""
-
-    stderr: list[float]
-    correlation: list[list[float]]
-    notes: dict[str, str]
-    variance: float
-    singular: bool
-    dof: int
-
-
-@dataclass
 class FitResult:
     """What a fit gives: the free parameters' values (SI) and statistics at the solution,
     costs (1/2 the sum of squared residuals), counts, the residuals and every row predicted."""
@@ -318,7 +301,7 @@ def fit(
     from scipy.optimize import least_squares
 
     from .diagram import diagram_from_node
-    from .fit_cli import read_targets
+    from .fit_targets import read_targets
 
     wall = time.perf_counter()
     if mode not in RESIDUAL_MODES:
@@ -386,7 +369,7 @@ def fit(
     r, values = evaluate(u)
     x = lows + u * spans
     jac = np.asarray(res.jac, dtype=float) * scale
-    noise = np.linalg.norm(jac - _doubled_step_jacobian(evaluate, u, r, 2 * diff_step), axis=0)
+    noise = np.linalg.norm(jac - doubled_step_jacobian(evaluate, u, r, 2 * diff_step), axis=0)
     stats = statistics(jac, r, spans, [p.name for p in params], noise)
     predicted = {}
     for s in specs:  # the targeted rows ran at the solution; the others run now
@@ -480,79 +463,3 @@ def _not_finite(bad: list[tuple[str, str]], values: Any, at: str, mode: str) -> 
         else "a window beyond the run or a settle_time that never settles: check the metric"
     )
     return f"fit: {shown} at {at}: {why}\n    hint: {hint}"
-
-
-# ---- statistics at the solution -------------------------------------------------------------
-def _doubled_step_jacobian(
-    evaluate: Callable[[np.ndarray], Any], u: np.ndarray, r: np.ndarray, h: float
-) -> np.ndarray:
-    """Forward differences with step ``h`` (inward at a bound): a column that is the runs'
-    numerical noise, not a dependence, changes as much as it is large with the step."""
-    cols = []
-    for j in range(len(u)):
-        v = u.copy()
-        v[j] += h if u[j] + h <= 1.0 else -h
-        cols.append((evaluate(v)[0] - r) / (v[j] - u[j]))
-    return np.column_stack(cols)
-
-
-def statistics(
-    jac_u: np.ndarray,
-    r: np.ndarray,
-    spans: np.ndarray,
-    names: Sequence[str],
-    noise: np.ndarray | None = None,
-    rcond: float = RCOND,
-) -> Statistics:
-    """Standard errors and correlations of the parameters from the Jacobian ``jac_u`` of the
-    residuals ``r`` in the scaled parameters ``u`` (``p = LOW + u * span``):
-    ``cov = s^2 (J^T J)^-1``, ``s^2 = |r|^2 / (m - k)`` (k identifiable).  Parameters whose
-    column is not above ``rcond`` of the largest and its ``noise`` (how much it changes with
-    the step), or that take part in a near-null direction of the column-normalised Jacobian,
-    are not identifiable (stderr inf, their correlations nan); the others' statistics come
-    from their own columns.  No degrees of freedom: stderr nan."""
-    m, n = jac_u.shape
-    norms = np.linalg.norm(jac_u, axis=0)
-    noise = np.zeros(n) if noise is None else noise
-    big = float(norms.max()) if n else 0.0
-    notes: dict[str, str] = {}
-    for j in range(n):
-        if not norms[j] > max(rcond * big, noise[j]):
-            share = f"{norms[j] / big:.1e} of the largest" if big > 0 else "zero"
-            change = f", {noise[j] / norms[j]:.0%} of it with a doubled step" if norms[j] else ""
-            notes[names[j]] = (
-                "no metric depends on it above the runs' numerical noise (its Jacobian column "
-                f"is {share}{change})"
-            )
-    keep = [j for j in range(n) if names[j] not in notes]
-    while len(keep) > 1:
-        jn = jac_u[:, keep] / norms[keep]
-        _, s, vt = np.linalg.svd(jn, full_matrices=False)
-        if len(s) == len(keep) and s[-1] > rcond * s[0]:
-            break
-        v = vt[-1] if len(s) == len(keep) else _null_vector(jn)
-        part = [keep[i] for i in np.flatnonzero(np.abs(v) > NULL_SHARE)]
-        together = " and ".join(names[j] for j in part)
-        for j in part:
-            notes[names[j]] = f"only a combination of {together} is determined"
-        keep = [j for j in keep if j not in part]
-    dof = m - len(keep)  # the parameters the residuals determine
-    variance = float(r @ r) / dof if dof > 0 else math.nan
-    stderr = [math.inf] * n
-    corr = [[math.nan] * n for _ in range(n)]
-    if keep:
-        jp = jac_u[:, keep] / spans[keep]  # residuals per SI unit of each parameter
-        _, s, vt = np.linalg.svd(jp, full_matrices=False)
-        inv = (vt.T / s**2) @ vt  # (J^T J)^-1
-        diag = np.sqrt(np.diag(inv))
-        for a, ja in enumerate(keep):
-            stderr[ja] = float(math.sqrt(variance) * diag[a]) if dof > 0 else math.nan
-            for b, jb in enumerate(keep):
-                corr[ja][jb] = float(inv[a, b] / (diag[a] * diag[b]))
-    return Statistics(stderr, corr, notes, variance, bool(notes), dof)
-
-
-def _null_vector(j: np.ndarray) -> np.ndarray:
-    """A direction the columns of ``j`` (fewer rows than columns) cannot see."""
-    _, _, vt = np.linalg.svd(j, full_matrices=True)
-    return vt[-1]

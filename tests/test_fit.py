@@ -23,7 +23,8 @@ import blockflow
 from blockflow import cli
 from blockflow.cli import expected_names
 from blockflow.errors import BlockflowError, DiagramError
-from blockflow.fit import fit, statistics
+from blockflow.fit import fit
+from blockflow.fit_stats import statistics
 from blockflow.metrics import diagram_metrics, metric_values
 from blockflow.model import compile_diagram
 from blockflow.solve import simulate
