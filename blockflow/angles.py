@@ -61,6 +61,8 @@ def check_angle(q: Any, unit: str) -> None:
             "(see its description): write the value without the angle, e.g. '10 cm**3' for a "
             "displacement per revolution"
         )
+    elif want == -1 and have == 0:
+        hint = f"write it per revolution (or per radian), e.g. '{q.magnitude:g} {q.units:~C}/rev'"
     else:
         hint = f"write the value in {pretty(unit)}"
     raise UnitProblem(

@@ -34,7 +34,8 @@ def test_matching_angles_convert(text, unit, si):
         ("25 Hz", "rad/s", "rev/s"),  # pint alone: 25.0, not 157.08
         ("6.28 rad/s", "Hz", "Hz"),  # pint alone: 6.28, not 1.0
         ("10 cm**3/rev", "m**3", "10 cm**3"),  # pint alone: 1.59e-6, not 1e-5
-        ("100 N*m", "N*m/rad", "N·m/rad"),
+        ("100 N*m", "N*m/rad", "'100 m*N/rev'"),
+        ("10 cm**3", "m**3/rev", "'10 cm**3/rev'"),
         ("50 %", "rad", "deg"),
     ],
 )
