@@ -177,15 +177,23 @@ def ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
             events.append(fn)
     t = ta
     fired_here = 0
+    # the tail: solve_ivp returns no state at tb when tb is not a sample (t_eval), so the stretch
+    # from the last sample to tb is integrated again, with the same event functions: a halt in
+    # it (a piston coming to rest just before a time event) would otherwise be missed, and the
+    # mass would start the next segment in a phase its velocity has already left
+    tail = False
     while True:
-        t_eval = seg[(seg >= t) & (seg <= tb)]
+        if tail and t == tb:
+            return np.array(y, dtype=float)
+        t_eval = None if tail else seg[(seg >= t) & (seg <= tb)]
         sol = _solve_ivp(model, exp, t, tb, y, atol, stats, t_eval, events)
         stats.jacobians += int(sol.njev)
         if sol.status == 1:
             k = next(i for i, te in enumerate(sol.t_events) if len(te))
             te, ye = float(sol.t_events[k][0]), sol.y_events[k][0]
-            mask = sol.t < te if sol.t.size else np.zeros(0, bool)
-            rec.add(sol.t[mask], sol.y.T[mask])
+            if not tail:  # the tail's points are solver steps, not samples
+                mask = sol.t < te if sol.t.size else np.zeros(0, bool)
+                rec.add(sol.t[mask], sol.y.T[mask])
             fired_here = fired_here + 1 if te == t else 1
             if fired_here > MAX_EVENTS_AT_ONE_INSTANT:
                 bid, local, _ = owners[k]
@@ -203,13 +211,18 @@ def ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
             t = te
             seg = seg[seg > te]
             continue
+        if tail:
+            return np.asarray(sol.y, dtype=float)[:, -1].copy()
         if sol.t.size:
             last_is_tb = sol.t[-1] == tb
             mask = np.ones(sol.t.size, bool)
             if last_is_tb and not (seg.size and seg[-1] == tb):
                 mask[-1] = False
             rec.add(sol.t[mask], sol.y.T[mask])
-        return _final_state(sol, t, tb, model, exp, y, atol, stats)
+            if last_is_tb:
+                return sol.y[:, -1].copy()
+            t, y = float(sol.t[-1]), sol.y[:, -1]
+        tail = True
 
 
 def _as_arrays(sol, n_states: int) -> None:
@@ -217,21 +230,6 @@ def _as_arrays(sol, n_states: int) -> None:
     (a terminal event before the next print sample): make them arrays of the usual shapes."""
     sol.t = np.asarray(sol.t, dtype=float).reshape(-1)
     sol.y = np.asarray(sol.y, dtype=float).reshape(n_states, sol.t.size)
-
-
-def _final_state(sol, t, tb, model, exp, y, atol, stats):
-    """The state at ``tb`` of a solve from (t, y) whose samples may stop short of it."""
-    if sol.t.size and sol.t[-1] == tb:
-        return sol.y[:, -1].copy()
-    # t_eval did not include tb: integrate on from the last sample (or from the start, when no
-    # sample lay after it: a state event just before a time event) to get the end state
-    t0 = sol.t[-1] if sol.t.size else t
-    y0 = sol.y[:, -1] if sol.t.size else y
-    if t0 == tb:
-        return np.array(y0, dtype=float)
-    end = _solve_ivp(model, exp, t0, tb, y0, atol, stats, None, [])
-    stats.jacobians += int(end.njev)
-    return np.asarray(end.y, dtype=float)[:, -1].copy()
 
 
 def _raised(model, exp, t, y, atol, exc: Exception, what: str) -> SimulationError:

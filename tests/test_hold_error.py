@@ -217,7 +217,20 @@ def hold_errors(
     """The mean of e = x_m - x_p over the last 0.1 s of each hold (the study's e_ext, e_ret)."""
     import blockflow
 
-    tr = blockflow.run(FIG11, {**base, **overrides}, backend=backend)
+    return window_means(blockflow.run(FIG11, {**base, **overrides}, backend=backend))
+
+
+def fig11_with_phase(overrides: dict[str, str], backend: str):
+    """fig11 run with the piston's phase recorded too."""
+    from blockflow import diagram_from_text, simulate
+    from blockflow.model import compile_diagram
+
+    text = FIG11.read_text().replace("outputs: [", "outputs: [piston.ph, ", 1)
+    model = compile_diagram(diagram_from_text(text, str(FIG11), overrides))
+    return simulate(model, backend=backend)
+
+
+def window_means(tr) -> tuple[float, float]:
     t, e = tr.t, tr["command.y"] - tr["piston.x"]
     out = []
     for end in (tr.parameters["t1"], tr.parameters["t2"]):
@@ -269,16 +282,25 @@ def test_with_stiction_the_rest_stays_inside_the_static_band():
         assert pred.band_lo - 1e-9 <= e <= pred.band_hi + 1e-9
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Python backend, fig11's own steps (LSODA, no max_step): after the extension's "
-    "asymptotic stop (v reaches 0 in phase 'sliding +', no sign change) MECMAS21 stays in that "
-    "phase through the retraction, its friction pushing along the motion (cap pressure 6.2717 "
-    "MPa at -5 mm/s instead of 6.1722); the retraction then rests at the extension's rest "
-    "(5.7306 um instead of 5.4698 um). With max_step 1 ms, and on the compiled backend, it halts.",
-)
 def test_python_backend_rests_where_the_predictor_says():
-    ext, ret = hold_errors({"Fc": "1 kN"}, backend="python", base={"friction": "events"})
+    """fig11's own steps (LSODA, no max_step).  The extension's piston creeps to rest in phase
+    'sliding +' and its velocity crossed zero between the last sample before t1 and the time
+    event at t1, in the stretch the Python backend integrated again without its event
+    functions: no halt, and MECMAS21 kept 'sliding +' through the whole retraction, its Coulomb
+    force pushing along the motion (cap pressure 6.2717 MPa at -5 mm/s instead of 6.1722), and
+    the retraction rested at the extension's rest (5.7306 um instead of 5.4698 um)."""
+    tr = fig11_with_phase({"friction": "events", "Fc": "1 kN"}, "python")
+    ext, ret = window_means(tr)
     _, pred = he.predict_diagram(FIG11, {**EVENTS, "Fc": "1 kN"})
-    assert ext == pytest.approx(pred.ext, abs=1e-11)
-    assert ret == pytest.approx(pred.ret, abs=1e-11)
+    # measured: ext 1.3e-14 m, ret 3.5e-15 m from the prediction
+    assert ext == pytest.approx(pred.ext, abs=1.5e-13)
+    assert ret == pytest.approx(pred.ret, abs=1.5e-13)
+    # a sliding phase never carries a velocity against its direction (1 sliding +, 2 sliding -)
+    ph, v = tr["piston.ph"], tr["piston.v"]
+    assert not np.any((ph == 1.0) & (v < 0.0)) and not np.any((ph == 2.0) & (v > 0.0))
+    # the retraction slides at -5 mm/s against Fc + b |v|: p = p_bal - (Fc + b |v|)/A1, with
+    # p_bal = (ps A2 + F_load)/A1 (measured 6.17220 MPa, 1.6e-7 relative off at t = 1.3 s;
+    # before the fix 6.27168 MPa, 1.6e-2 off, and 6981 samples in 'sliding +' with v < 0)
+    k = int(np.searchsorted(tr.t, 1.3))
+    p_slide = (9e6 * A2 + 3e6 * math.pi / 4 * D_L**2 - 1000.0 - 5e4 * abs(tr["piston.v"][k])) / A1
+    assert tr["cap.p"][k] == pytest.approx(p_slide, rel=1.6e-6)
