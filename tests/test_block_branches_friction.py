@@ -375,3 +375,37 @@ def test_elastic_upper_stop_rests_at_a_small_force_over_stiffness():
     tr = run(b, w, "  t_end: 1 s\n  print_interval: 1 ms\n  rtol: 1e-10\n")
     assert tr.final("mass.x") == pytest.approx(0.01 + 0.5 / 2e5, rel=5.5e-12)  # measured 5.5e-13
     assert tr.final("mass.Fstop") == pytest.approx(-0.5, rel=2e-8)  # measured 2.0e-9
+
+
+def _mass_args(**over):
+    """MAS005's parameters at their defaults (1 kg, event friction), in declaration order."""
+    from blockflow.libraries.mechanical import _friction_mass as fm
+
+    values = {p.name: p.default for p in fm.params(m=1.0, xmin=-1.0, xmax=1.0)}
+    values.update(friction=0.0, stops=0.0, **over)  # choice indices: events, none
+    return [float(values[p.name]) for p in fm.params(m=1.0, xmin=-1.0, xmax=1.0)]
+
+
+@pytest.mark.parametrize(("kind", "phase", "sign"), [(0, 1.0, 1.0), (1, 2.0, -1.0)])
+def test_a_halt_sticks_where_the_located_force_reads_a_little_above_fs(kind, phase, sign):
+    """Fs = Fc = 200 N.  A halt (v reaching 0 while sliding) shows the friction held the force
+    along the motion, |Fa| <= Fc; a located halt reading |Fa| = Fs + 7.7e-6 N (fig11's compiled
+    stall) used to slide on at v = 0, and the integrator found that non-event again and again.
+    It sticks, holding Fhold = |Fa|: breakaway's |Fa| - Fhold is exactly 0 there (not past zero,
+    so it does not fire at once) and rises past zero as soon as the force grows."""
+    from blockflow.libraries.mechanical import _friction_mass as fm
+
+    p = _mass_args(Fc=200.0, Fs=200.0)
+    fa = sign * (200.0 + 7.7e-6)
+    new = fm.at_event(0.0, kind, 0.0, fa, 0.0, 0.3, phase, 200.0, *p)
+    assert new[:3] == (0.0, 0.3, fm.STUCK) and new[3] == abs(fa)
+    g = fm.zero_crossings(0.0, 0.0, fa, 0.0, 0.3, fm.STUCK, new[3], *p)
+    assert g[2] == 0.0
+    g = fm.zero_crossings(0.0, 0.0, fa + sign * 1e-3, 0.0, 0.3, fm.STUCK, new[3], *p)
+    assert g[2] == pytest.approx(1e-3, rel=1e-9)
+    # a genuine reversal: the force beats Fs against the motion it halted from
+    back = fm.at_event(0.0, kind, 0.0, -sign * 250.0, 0.0, 0.3, phase, 200.0, *p)
+    assert back == (0.0, 0.3, fm.SLIDE_NEG if sign > 0 else fm.SLIDE_POS, 200.0)
+    # below Fs it sticks holding Fs, as before
+    held = fm.at_event(0.0, kind, 0.0, sign * 150.0, 0.0, 0.3, phase, 200.0, *p)
+    assert held == (0.0, 0.3, fm.STUCK, 200.0)

@@ -304,3 +304,41 @@ def test_python_backend_rests_where_the_predictor_says():
     k = int(np.searchsorted(tr.t, 1.3))
     p_slide = (9e6 * A2 + 3e6 * math.pi / 4 * D_L**2 - 1000.0 - 5e4 * abs(tr["piston.v"][k])) / A1
     assert tr["cap.p"][k] == pytest.approx(p_slide, rel=1.6e-6)
+
+
+@pytest.mark.parametrize("fc", ["200 N", "1 kN"])
+def test_fs_equal_to_fc_runs_on_both_backends_to_the_predicted_rests(fc):
+    """Fs = Fc with fig11's own steps (no max_step).  The piston creeps into each rest on its
+    sliding equilibrium |Fa| = Fc = Fs and its velocity crosses zero only by the solver's error;
+    the located halt read |Fa| above Fs (the compiled run at 200 N: by 7.7e-6 N at t = 1.7835 s)
+    and MECMAS21 slid on at v = 0, a non-event the compiled integrator found again one ulp
+    later until it stopped ('more than 100000 steps since the last sample').  A halt now
+    sticks and holds the force it halted under."""
+    pytest.importorskip("numba")
+    case = {"friction": "events", "Fc": fc}
+    _, pred = he.predict_diagram(FIG11, {**EVENTS, "Fc": fc})
+    rests = {}
+    for backend in ("compiled", "python"):
+        ext, ret = window_means(fig11_with_phase(case, backend))
+        # measured: within 3.5e-14 m of the prediction (compiled, the retraction), the others
+        # within 2.1e-14 m
+        assert ext == pytest.approx(pred.ext, abs=3.5e-13)
+        assert ret == pytest.approx(pred.ret, abs=3.5e-13)
+        rests[backend] = np.array([ext, ret])
+    # measured: the backends 3.7e-14 m apart at most
+    np.testing.assert_allclose(rests["compiled"], rests["python"], rtol=0, atol=3.7e-13)
+
+
+@pytest.mark.parametrize("fs", ["200.2 N", "300 N"])
+def test_stiction_above_fc_rests_inside_the_band_on_both_backends(fs):
+    """Fs > Fc, no max_step: both backends run to the end (Fs = 1.001 Fc was the stall's
+    workaround) and every rest lies inside the stiction band x(p_bal -/+ Fs/A1); at 200.2 N the
+    band is 5.2e-5 um wide.  A guard for the halt rule of the Fs = Fc fix: with Fs > Fc a halt
+    reads |Fa| <= Fc < Fs and sticks as before (these runs are bit for bit those before it)."""
+    pytest.importorskip("numba")
+    case = {"friction": "events", "Fc": "200 N", "Fs": fs}
+    _, pred = he.predict_diagram(FIG11, {**EVENTS, "Fc": "200 N", "Fs": fs})
+    for backend in ("compiled", "python"):
+        for e in window_means(fig11_with_phase(case, backend)):
+            # measured: 1.1e-8 m inside the band at least (300 N), 5.7e-12 m (200.2 N)
+            assert pred.band_lo <= e <= pred.band_hi

@@ -19,8 +19,12 @@ class FrictionMass(Block):
 
     State events (``friction: events``, ``stops: ideal``):
 
-    - sliding, v reaches 0: at rest; stuck if ``|Fa| <= Fs``, else sliding along ``Fa``;
-    - stuck, ``|Fa|`` rises through ``Fs``: sliding along ``Fa`` (breakaway);
+    - sliding, v reaches 0: at rest; stuck, unless ``Fa`` exceeds ``Fs`` against the motion
+      it halted from (sliding back along ``Fa``): the halt itself shows that the friction held
+      the force along the motion (``_friction_mass.py``);
+    - stuck, ``|Fa|`` rises through ``Fhold``: sliding along ``Fa`` (breakaway).  The mode
+      ``Fhold`` is ``Fs``, or the force the mass halted under where the located halt read it
+      above ``Fs`` (by the solver's error, with ``Fs = Fc``);
     - x reaches ``xmin`` / ``xmax``: ``v = 0``, ``x`` set to the limit (inelastic stop); held
       while the net force pushes into the stop (or pulls away by less than ``Fs``);
     - held at a stop, the net force pulls away by more than ``Fs``: sliding away.

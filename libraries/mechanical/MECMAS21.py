@@ -16,7 +16,9 @@ class SpoolMass(Block):
     ---------
     Fa = F2 - F1 + m g sin(theta) [+ elastic stop force]
     sliding:  m dv/dt = Fa - cv v -/+ Fc,   dx/dt = v;   stuck / held at a stop:  v = 0, x fixed
-    State events: halt (v = 0), breakaway (``|Fa| > Fs``), stop hit (``x = xmin / xmax``,
+    State events: halt (v = 0: stuck, or sliding back where ``Fa`` exceeds ``Fs`` against the
+    motion), breakaway (``|Fa| > Fhold``, the mode: ``Fs``, or the force the mass halted under
+    where the located halt read it larger), stop hit (``x = xmin / xmax``,
     ``v = 0``), stop release (net force pulls away by more than ``Fs``).  ``friction: smooth``
     (``Fc tanh(v / v_eps)``) and ``stops: elastic`` (push-only contact spring-damper) have none;
     neither has ``friction: events`` with no dry friction (``Fc = Fs = 0``: nothing sticks).

@@ -6,6 +6,17 @@ take their declarations and functions from here, so the physics exists once.
 Phases (the mode ``phase``): 0 stuck, 1 sliding in +x (or moving, with smooth friction),
 2 sliding in -x, 3 held at the lower stop, 4 held at the upper stop.  In the held phases the
 state derivatives are zero, so ``v = 0`` and ``x`` are exact.
+
+A halt (v reaching 0 while sliding) sticks unless the force exceeds ``Fs`` the other way: the
+crossing itself says the mass decelerated, ``m dv/dt = Fa - cv v -/+ Fc`` against the motion at
+``v = 0``, so ``|Fa| <= Fc <= Fs`` along it.  A located halt can still read ``|Fa|`` a little
+above ``Fs`` when ``Fs = Fc``: a piston creeping into the rest on its sliding equilibrium
+``Fa = Fc`` (fig11's holds) crosses zero only by the solver's error, and its force is as exact
+as the located state (7.7e-6 N over Fs = 200 N there).  Sliding on from such a halt, at
+``v = 0`` with nothing changed, was a non-event that the compiled integrator found again one
+ulp later, 100 000 times.  The mode ``Fhold`` is the force the stuck mass holds before it breaks
+away: ``Fs``, or the force it halted under where that read larger, so that breakaway is a
+crossing of ``|Fa| - Fhold`` and not already past zero when the mass sticks.
 """
 
 from __future__ import annotations
@@ -52,11 +63,14 @@ STATES = (
     State("v", "m/s", "velocity (port 1 direction)", start="v0"),
     State("x", "m", "displacement (port 1 direction)", start="x0"),
 )
-MODES = (Mode("phase", "0 stuck, 1 sliding +, 2 sliding -, 3 at lower stop, 4 at upper stop", 1.0),)
+MODES = (
+    Mode("phase", "0 stuck, 1 sliding +, 2 sliding -, 3 at lower stop, 4 at upper stop", 1.0),
+    Mode("Fhold", "force a stuck mass holds: Fs, or the force it halted under if larger", "Fs"),
+)
 EVENTS = (
     "halt_pos",  # sliding + and v falls to 0
     "halt_neg",  # sliding - and v rises to 0
-    "breakaway",  # stuck and |net force| exceeds the static friction
+    "breakaway",  # stuck and |net force| exceeds what it holds (Fhold: Fs)
     "hit_lower",  # x reaches xmin (ideal stops)
     "hit_upper",  # x reaches xmax (ideal stops)
     "leave_lower",  # at the lower stop and the net force pulls away (+x) beyond static friction
@@ -148,7 +162,27 @@ def _settle(x, fa, Fc, Fs, friction, stops, xmin, xmax):
 
 # The functions below are the blocks' own (argument names are the declarations').
 def outputs(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
+    t,
+    F1,
+    F2,
+    v,
+    x,
+    phase,
+    Fhold,
+    m,
+    theta,
+    v0,
+    x0,
+    cv,
+    Fc,
+    Fs,
+    friction,
+    v_eps,
+    stops,
+    xmin,
+    xmax,
+    kc,
+    cc,
 ):
     fa = F2 - F1 + m * G_ACC * math.sin(theta)
     fstop = _contact(v, x, xmin, xmax, kc, cc) if stops == _ELASTIC else 0.0
@@ -165,7 +199,27 @@ def outputs(
 
 
 def derivatives(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
+    t,
+    F1,
+    F2,
+    v,
+    x,
+    phase,
+    Fhold,
+    m,
+    theta,
+    v0,
+    x0,
+    cv,
+    Fc,
+    Fs,
+    friction,
+    v_eps,
+    stops,
+    xmin,
+    xmax,
+    kc,
+    cc,
 ):
     if phase == SLIDE_POS or phase == SLIDE_NEG:
         fa = _applied(F1, F2, v, x, m, theta, stops, xmin, xmax, kc, cc)
@@ -174,7 +228,27 @@ def derivatives(
 
 
 def zero_crossings(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
+    t,
+    F1,
+    F2,
+    v,
+    x,
+    phase,
+    Fhold,
+    m,
+    theta,
+    v0,
+    x0,
+    cv,
+    Fc,
+    Fs,
+    friction,
+    v_eps,
+    stops,
+    xmin,
+    xmax,
+    kc,
+    cc,
 ):
     fa = _applied(F1, F2, v, x, m, theta, stops, xmin, xmax, kc, cc)
     exact = _sticks(friction, Fc, Fs)
@@ -185,7 +259,7 @@ def zero_crossings(
     return (
         v if exact and phase == SLIDE_POS else 1.0,
         v if exact and phase == SLIDE_NEG else -1.0,
-        abs(fa) - Fs if phase == STUCK else -1.0,
+        abs(fa) - Fhold if phase == STUCK else -1.0,
         x - xmin if ideal and moving else 1.0,
         xmax - x if ideal and moving else 1.0,
         fa - hold if phase == AT_LOWER else -1.0,
@@ -201,6 +275,7 @@ def at_event(
     v,
     x,
     phase,
+    Fhold,
     m,
     theta,
     v0,
@@ -229,7 +304,10 @@ def at_event(
         new = SLIDE_NEG if _sticks(friction, Fc, Fs) else SLIDE_POS
     else:  # halted (0, 1) or hit a stop (3, 4): at rest, decide what holds it
         new = _settle(x, fa, Fc, Fs, friction, stops, xmin, xmax)
-    return (0.0, x, new)
+        if (kind == 0 and new == SLIDE_POS) or (kind == 1 and new == SLIDE_NEG):
+            # a halt never slides on the way it came (see the module's docstring)
+            new = STUCK
+    return (0.0, x, new, max(Fs, abs(fa)) if new == STUCK else Fs)
 
 
 def event_mask(m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc):
@@ -242,14 +320,34 @@ def event_mask(m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax,
 
 
 def initialize(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
+    t,
+    F1,
+    F2,
+    v,
+    x,
+    phase,
+    Fhold,
+    m,
+    theta,
+    v0,
+    x0,
+    cv,
+    Fc,
+    Fs,
+    friction,
+    v_eps,
+    stops,
+    xmin,
+    xmax,
+    kc,
+    cc,
 ):
     """Start states and the consistent start phase (the engine takes modes after states)."""
     if v0 != 0.0 and not _sticks(friction, Fc, Fs):
-        return (v0, x0, SLIDE_POS)
+        return (v0, x0, SLIDE_POS, Fs)
     if v0 > 0.0:
-        return (v0, x0, SLIDE_POS)
+        return (v0, x0, SLIDE_POS, Fs)
     if v0 < 0.0:
-        return (v0, x0, SLIDE_NEG)
+        return (v0, x0, SLIDE_NEG, Fs)
     fa = _applied(F1, F2, 0.0, x0, m, theta, stops, xmin, xmax, kc, cc)
-    return (0.0, x0, _settle(x0, fa, Fc, Fs, friction, stops, xmin, xmax))
+    return (0.0, x0, _settle(x0, fa, Fc, Fs, friction, stops, xmin, xmax), Fs)
