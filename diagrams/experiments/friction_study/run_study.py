@@ -13,9 +13,9 @@ purpose, with ``--out diagrams/experiments/friction_study/results``.
 - ``friction``: Fc 0..5 kN x Fs = 1, 1.5, 2 Fc, at 5 and 9 MPa supply;
 - ``viscosity``: ISO VG 46 oil at 20..100 C x piston clearance 0/10/20/30 um, Fc = 1 kN.
 
-A run whose compiled integration stops ("stuck", see README.md) with ``Fs = Fc`` is run again
-once with ``Fs = 1.001 Fc`` (marked ``rerun`` in the tables); one that stops again is reported
-as failed with NaN.  A hold counts as settled when the piston's largest speed over the hold's
+A run that fails is reported as failed with NaN (until 4ef47f9 the compiled integration
+stalled at ``Fs = Fc`` in 11 of the 156 runs and such runs were repeated with ``Fs = 1.001 Fc``;
+README.md).  A hold counts as settled when the piston's largest speed over the hold's
 last 0.1 s is below 1e-8 m/s (stuck, or creeping by less than 1 nm over the window).
 """
 
@@ -36,8 +36,8 @@ sys.path.insert(0, str(HERE.parent))
 import hold_error as he  # noqa: E402  (beside this folder, not a package)
 
 FIG11 = HERE.parent.parent / "fig11_signal_feedback.yaml"
-#: every run: exact stick-slip; max_step 1 ms makes the compiled integrator stall less often
-#: at the stuck piston (README.md); it changes no result (within 1e-9 um where both run)
+#: every run: exact stick-slip; max_step 1 ms keeps the committed results comparable with the
+#: runs before the Fs = Fc stall was fixed (4ef47f9), which it made rarer (README.md)
 COMMON = {"friction": "events", "experiment.max_step": "1 ms"}
 #: study -> the globals its sweep file varies (the table's leading columns)
 STUDIES = {
@@ -67,23 +67,6 @@ def sweep(study: str, sweeps: Path, jobs: int) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
-def rerun(study: str, overrides: dict[str, str]) -> dict[str, float] | None:
-    """A stalled Fs = Fc run once more with Fs = 1.001 Fc, in this process: its metrics or None."""
-    import blockflow
-    from blockflow.errors import BlockflowError
-    from blockflow.metrics import metric_values
-    from blockflow.sweep import RunSpec, sweep_file, validate_sweep
-
-    ov = {**COMMON, **overrides, "Fs": "1.001 * Fc"}
-    _, metrics = sweep_file(HERE / f"{study}.sweep.yaml")
-    try:
-        (ms,) = validate_sweep(str(FIG11), [RunSpec("rerun", ov)], None, metrics)
-        return metric_values(ms, blockflow.run(FIG11, ov, backend="compiled"))
-    except BlockflowError as exc:
-        print(f"{study}: rerun {overrides} failed too: {exc}", file=sys.stderr)
-        return None
-
-
 def temperature_of(viscosity_si: float) -> float:
     """The sweep's temperature whose Walther viscosity this is (the file's values are checked)."""
     for t in TEMPERATURES:
@@ -109,9 +92,8 @@ def compare(study: str, rows: list[dict[str, str]]) -> list[dict[str, object]]:
         if status == "ok":
             sim = {m: float(r[f"{m} [{u}]"]) for m, u in METRIC_UNITS.items()}
         else:
-            again = rerun(study, given) if r.get("Fs", "Fc") == "Fc" else None
-            status = "rerun" if again is not None else "failed"
-            sim = again if again is not None else dict.fromkeys(METRIC_UNITS, math.nan)
+            status = "failed"
+            sim = dict.fromkeys(METRIC_UNITS, math.nan)
         line: dict[str, object] = {
             "ps_MPa": pr.ps / 1e6,
             "pL_MPa": d.globals["pL"] / 1e6,
@@ -162,23 +144,16 @@ def agreement(table: list[dict[str, object]]) -> str:
     """Runs with Fs = Fc: the largest |simulated - predicted| over the settled ones; runs with
     Fs > Fc: how many rest inside the stiction band [band_lo, band_hi]; what was left out."""
     done = [r for r in table if r["settled"] == "yes" and r["status"] != "failed"]
-    coulomb = [r for r in done if r["Fs_kN"] == r["Fc_kN"] or r["status"] == "rerun"]
+    coulomb = [r for r in done if r["Fs_kN"] == r["Fc_kN"]]
 
     def worst(rows, m):
         return max((abs(float(r[f"d_{m}_um"])) for r in rows), default=math.nan)
 
-    exact = [r for r in coulomb if r["status"] == "ok"]
     text = (
-        f"{len(table)} runs; over the {len(exact)} settled ones with Fs = Fc the largest "
-        f"|simulated - predicted| is {worst(exact, 'ext'):.2g} um after the extension and "
-        f"{worst(exact, 'ret'):.2g} um after the retraction"
+        f"{len(table)} runs; over the {len(coulomb)} settled ones with Fs = Fc the largest "
+        f"|simulated - predicted| is {worst(coulomb, 'ext'):.2g} um after the extension and "
+        f"{worst(coulomb, 'ret'):.2g} um after the retraction"
     )
-    reruns = [r for r in coulomb if r["status"] == "rerun"]
-    if reruns:
-        text += (
-            f"; {len(reruns)} settled runs were run again with Fs = 1.001 Fc after a compiled "
-            f"stall: {worst(reruns, 'ext'):.2g} um and {worst(reruns, 'ret'):.2g} um"
-        )
     stiction = [r for r in done if r not in coulomb]
     if stiction:
         slack = 1e-3  # um: a rest at a band edge, within the integration tolerance
