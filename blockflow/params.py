@@ -58,6 +58,7 @@ def resolve_globals(
 ) -> dict[str, pint.Quantity]:
     """Evaluate the ``parameters:`` section in dependency order (expressions may use globals)."""
     raw: dict[str, tuple[Any, Any]] = {}
+    own: dict[str, Any] = {}  # the diagram's values of the overridden globals
     if node is not None:
         if not node.is_map:
             problems.add(
@@ -91,6 +92,7 @@ def resolve_globals(
                 hint=suggest(name, raw) or f"globals are: {', '.join(raw) or 'none'}",
             )
             continue
+        own[name] = raw[name][0]
         raw[name] = (text, raw[name][1])
     overridden = set(overrides) & set(raw)
     names = set(raw)
@@ -124,13 +126,23 @@ def resolve_globals(
                 continue
             del pending[name]
             progressed = True
-            if isinstance(text, str) and _WORD.match(text.strip()) and text.strip() not in raw:
+            if _is_word(text, raw):
                 # a bare word (form: staircase) is text for choice parameters, never a unit
                 # (pint would read 'ramp' as a ronto-ampere)
                 values[name] = text.strip()  # type: ignore[assignment]
+                if name in overridden and not _override_fits(
+                    name, text, values[name], own[name], raw, values, subject, where, problems
+                ):
+                    del values[name]
+                    problems.failed_globals.add(name)
                 continue
             try:
                 values[name] = quantity(text, {k: values[k] for k in deps})
+                if name in overridden and not _override_fits(
+                    name, text, values[name], own[name], raw, values, subject, where, problems
+                ):
+                    del values[name]
+                    problems.failed_globals.add(name)
             except UnitProblem as exc:
                 problems.failed_globals.add(name)
                 problems.add(
@@ -154,6 +166,37 @@ def resolve_globals(
             )
             break
     return values
+
+
+def _is_word(text: Any, raw: dict[str, Any]) -> bool:
+    return isinstance(text, str) and bool(_WORD.match(text.strip())) and text.strip() not in raw
+
+
+def _override_fits(
+    name: str,
+    text: Any,
+    value: Any,
+    own_text: Any,
+    raw: dict[str, Any],
+    values: dict[str, Any],
+    subject: str,
+    where: Location | None,
+    problems: ProblemList,
+) -> bool:
+    """The override of global ``name`` against the diagram's own value (``override_units``),
+    evaluated with the globals known so far; one it cannot evaluate yet is not compared."""
+    from .override_units import check_override
+
+    if _is_word(own_text, raw):
+        return True
+    deps = referenced_globals(own_text, set(raw)) - {name} if isinstance(own_text, str) else set()
+    if deps - set(values):
+        return True
+    try:
+        own = quantity(own_text, {k: values[k] for k in deps})
+    except UnitProblem:
+        return True
+    return check_override(name, text, value, own_text, own, subject, where, problems)
 
 
 def follows_failed(

@@ -180,6 +180,47 @@ def test_bad_set_is_a_clean_error(lag_file, sets, text, capsys):
     assert err.startswith("error: ") and text in err and "Traceback" not in err
 
 
+FIG11 = TESTS.parent / "diagrams" / "fig11_signal_feedback.yaml"
+
+
+def test_a_bare_number_for_a_global_with_a_unit_names_the_override(capsys):
+    """fig11's dL is '80 mm'; --set dL=0.08 used to fail where dL is used, at p_bal ('Cannot
+    convert from megapascal * pi * millimeter ** 2 ...'), naming neither the override nor dL."""
+    assert main(["check", str(FIG11), "--set", "dL=0.08"]) == 1
+    err = capsys.readouterr().err
+    first = err.splitlines()[1]
+    assert first.startswith("  --set dL: a bare number for a global with a unit"), err
+    assert "expected a length, as the diagram's dL: 80 mm, got 0.08 (a pure number)" in first
+    assert "hint: --set dL='80 mm', if 0.08 was meant in m (SI)" in err
+    # what uses dL follows its failure, it does not fail on its own (no pint message)
+    assert "global 'p_bal': depends on global 'F_load', which failed" in err
+    assert "Cannot convert" not in err and "Traceback" not in err
+    assert main(["check", str(FIG11), "--set", "dL=80 kPa"]) == 1
+    err = capsys.readouterr().err
+    assert "--set dL: not of the dimension of the diagram's value" in err
+    assert "got 80 kPa (a pressure)" in err and "hint: a length: --set dL='80 mm'" in err
+    # the hint converts the SI reading into the diagram's unit (5e-6 m: 5 um)
+    assert main(["check", str(FIG11), "--set", "c=5e-6"]) == 1
+    assert "hint: --set c='5 um', if 5e-6 was meant in m (SI)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("sets", [["dL=0.08 m"], ["dL=60 mm"], ["pulses=120"], ["Fs=1.5 * Fc"]])
+def test_overrides_of_the_diagram_s_dimension_pass(sets, capsys):
+    args = ["check", str(FIG11)]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0, capsys.readouterr().err
+
+
+def test_an_override_s_dimension_problem_in_the_api_is_located_and_coded():
+    with pytest.raises(DiagramError) as info:
+        blockflow.load_diagram(FIG11, {"mass": "200"})
+    (p,) = [p for p in info.value.problems if p.code == "globals.override-dimension"]
+    assert p.subject == "--set mass" and p.expected == "a mass, as the diagram's mass: 200 kg"
+    assert p.got == "200 (a pure number)"
+    assert p.hint == "--set mass='200 kg', if 200 was meant in kg (SI)"
+
+
 def test_missing_file(tmp_path, capsys):
     path = tmp_path / "nope.yaml"
     assert main(["run", str(path)]) == 1
