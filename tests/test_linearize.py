@@ -459,7 +459,9 @@ def test_the_operating_point_on_either_backend(monkeypatch):
         monkeypatch.setenv("BLOCKFLOW_BACKEND", backend)
         lins[backend] = linearize(load_diagram(FIG11), 0.9)
     py, auto = lins["python"], lins["auto"]
-    assert [float(m) for m in auto.point.modes] == py.point.modes == [240.0, 0.65, 0.0, 1.0]
+    # STEPPER's n0, t_c, rate; MECMAS21's phase (1: sliding +) and Fhold (Fs = 0 in fig11)
+    modes = [240.0, 0.65, 0.0, 1.0, 0.0]
+    assert [float(m) for m in auto.point.modes] == py.point.modes == modes
     assert abs(auto.point.y[3] - py.point.y[3]) < 6e-11  # piston.x: measured 6e-12 m
     for a, b in zip(py.modes, auto.modes, strict=True):
         # the slow mode follows the opening, which the two integrations leave 1e-11 m apart
