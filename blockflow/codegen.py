@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .inline import expand, template
+from .inline_body import Arg, BodyInliner, calls_helpers, source_lines
 
 if TYPE_CHECKING:
     from .flat import Call, FlatModel, StateSlot
@@ -186,7 +187,9 @@ def _table(head: tuple[str, ...], rows: list[tuple[str, ...]]) -> list[str]:
 
 # ---- which block a line computes (errors raised in the generated code) ------------------------
 
-_ASSIGNED = re.compile(r"^    ([\w, ]+?) = ")
+_ASSIGNED = re.compile(r"^    ([\w, ]+?) [-+*/%]?= ")
+_REGION = re.compile(r"^    # (\w+): \w+\.\w+$")
+_BRANCH = re.compile(r"^    (if |elif |else:)")
 _WORD = re.compile(r"\b[A-Za-z_]\w*\b")
 
 
@@ -197,6 +200,8 @@ def line_owners(source: str, gen: Generator) -> dict[int, str]:
     names = {local: bid for (bid, _), local in gen.names.output.items()}
     names.update({local: bid for (bid, _), local in gen.names.derivative.items()})
     names.update({f"g_{bid}": bid for bid in gen.f.classes})
+    if gen.bodies is not None:
+        names.update(gen.bodies.owner)  # the temporaries of inlined bodies
     owners: dict[int, str] = {}
     current = None
     for lineno, line in enumerate(source.splitlines(), start=1):
@@ -204,7 +209,12 @@ def line_owners(source: str, gen: Generator) -> dict[int, str]:
             current = None
             continue
         m = _ASSIGNED.match(line)
-        if m:
+        region = _REGION.match(line)
+        if region:  # "    # <block>: CODE.outputs" opens an inlined body
+            current = region.group(1) if region.group(1) in gen.f.classes else None
+        elif _BRANCH.match(line) and current is not None:
+            pass  # an inlined body's if/elif/else belongs to its block
+        elif m:
             found = [names[n] for n in _WORD.findall(m.group(1)) if n in names]
             current = found[0] if found else None
         elif line[4:5].strip():  # another statement (a check, out[k] = ..., return)
@@ -220,6 +230,10 @@ def line_owners(source: str, gen: Generator) -> dict[int, str]:
 class Generator:
     """Writes the Python source of the model functions."""
 
+    #: write whole block functions into the code (``inline_body.py``); the compiled backend's
+    #: generator keeps calling them (numba compiles and inlines them itself)
+    inline_bodies: bool = True
+
     def __init__(self, flat: FlatModel, inline: bool = True):
         self.f = flat
         self.states = flat.states
@@ -233,6 +247,10 @@ class Generator:
         self.local = self.names.output
         self.scalar_states = all(not s.vector for s in flat.states)
         self.inline = inline
+        self.bodies: BodyInliner | None = None
+        if inline and self.inline_bodies:
+            taken = reserved_names(flat, inline) | self.names.locals()
+            self.bodies = BodyInliner(self.namespace, taken | set(self.names.param.values()))
 
     def check_names(self) -> None:
         """No local may shadow a global of the generated code (that would read the wrong
@@ -276,9 +294,17 @@ class Generator:
         """Lines assigning the chosen returned values of a block function, inlined (see
         ``inline.py``), or None when the function has to be called."""
         cls = self.f.classes[bid]
-        t = template(getattr(cls, kind)) if self.inline else None
-        if t is None:
-            return None
+        fn = getattr(cls, kind)
+        t = template(fn) if self.inline else None
+        if t is None or (self.bodies is not None and calls_helpers(t)):
+            # several statements (or helpers to write out): the whole body, with the run's
+            # constant tests folded
+            if self.bodies is None:
+                return None
+            stmts = self.bodies.block_call(fn, self._arg_values(bid, computed), targets, bid)
+            if stmts is None:
+                return None
+            return [f"    # {bid}: {cls.code}.{kind}", *source_lines(stmts)]
         args = self._arg_list(bid, computed)
         return [
             f"    {name} = {expand(t, k, args, self.namespace, cls.__module__)}"
@@ -292,6 +318,15 @@ class Generator:
         args += [f"M[{self.mode_index[(bid, m.name)]}]" for m in cls.modes]
         args += [self._param(bid, p.name) for p in cls.params]
         return args
+
+    def _arg_values(self, bid: str, computed: set[VarRef]) -> list[Arg]:
+        """``_arg_list`` with the value of every parameter, which the inliner folds."""
+        texts = self._arg_list(bid, computed)
+        values = self.f.param_values(bid)
+        n = len(texts) - len(values)
+        return [Arg(x) for x in texts[:n]] + [
+            Arg(x, v) for x, v in zip(texts[n:], values, strict=True)
+        ]
 
     def _input(self, inp, computed: set[VarRef]) -> str:
         """An input's expression: the sum of its drivers computed so far, else its default."""

@@ -45,14 +45,13 @@ class Template:
     free: tuple[tuple[str, Any], ...]
 
 
-@functools.cache
-def template(fn: Any) -> Template | None:
-    """The returned expressions of ``fn`` if it can be inlined, else None."""
+def parse_plain(fn: Any) -> tuple[ast.FunctionDef, list[ast.stmt]] | None:
+    """The definition of a plain function of positional arguments (no closure, no defaults)
+    and its statements without docstrings, or None."""
     if not isinstance(fn, types.FunctionType) or fn.__closure__ or fn.__defaults__:
         return None
     try:
-        source = textwrap.dedent(inspect.getsource(fn))
-        fdef = ast.parse(source).body[0]
+        fdef = ast.parse(textwrap.dedent(inspect.getsource(fn))).body[0]
     except (OSError, TypeError, SyntaxError, IndexError):
         return None
     if not isinstance(fdef, ast.FunctionDef):
@@ -63,6 +62,17 @@ def template(fn: Any) -> Template | None:
     body = [
         s for s in fdef.body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant))
     ]
+    return fdef, body
+
+
+@functools.cache
+def template(fn: Any) -> Template | None:
+    """The returned expressions of ``fn`` if it can be inlined, else None."""
+    parsed = parse_plain(fn)
+    if parsed is None:
+        return None
+    fdef, body = parsed
+    a = fdef.args
     if len(body) != 1 or not isinstance(body[0], ast.Return):
         return None
     value = body[0].value

@@ -60,9 +60,7 @@ def test_fig11_locals_are_named_after_block_and_variable():
     )
     # outputs: the chamber pressure is its state, the valve flows are summed into it by name
     assert "    cap_p = cap_pc\n" in rhs
-    assert re.search(
-        r"derivatives_cap\(t, pa_q2 \+ at_q2 \+ cap_face_q \+ gap_q1, cap_face_Vb", rhs
-    )
+    assert re.search(r" = pa_q2 \+ at_q2 \+ cap_face_q \+ gap_q1\n", rhs)  # cap's body, inlined
     evaluate = function_source(model, "evaluate")
     k = model.variables.index(("pa", "q"))
     assert f"    out[{k}] = pa_q\n" in evaluate + "\n"

@@ -46,6 +46,9 @@ class NotCompilable(BlockflowError):
 class NumbaGenerator(Generator):
     """``Generator`` writing numba-compilable functions over the data vector ``M``."""
 
+    #: block functions are called (numba inlines them); parameters are data, never folded
+    inline_bodies = False
+
     def __init__(self, flat: Any, inline: bool = True):
         super().__init__(flat, inline)
         self.n_modes = len(flat.modes)

@@ -1,0 +1,577 @@
+"""Inline whole block functions, and the library helpers they call, into the generated model.
+
+The Python backend pays for every function call (the 20 positional arguments of a spool land,
+the frame, the returned tuple), and a block's parameters are constants of a run: a land with
+``regime = cubic`` and ``flow_force = off`` still tests both on every call.  ``BodyInliner``
+writes a block function's statements into the generated function instead of calling it:
+
+* arguments become the caller's expressions (a local, a literal parameter) or, when the
+  expression is not a plain name or number, one temporary evaluated first, in argument order;
+* the function's locals get fresh names (``_<block>_<local>``), so nothing leaks between blocks;
+* a helper called as the whole right-hand side of an assignment (``q = orifice_flow(...)``,
+  ``h, a, q, f = land(...)``) is inlined the same way, recursively;
+* an ``if`` whose test is a constant once the parameters are literals keeps only the branch taken
+  (``area_model == 0.0``, ``flow_force != 0.0``), and assignments nothing reads are dropped;
+* early returns become ``if``/``else`` (``if x < 0.0: return a`` followed by the rest), so every
+  ``return`` is the last statement on its path and writes the caller's targets.
+
+The operations that remain are the function's own, in its order, on the same values: results are
+bit-identical to calling it (``tests/test_solver.py`` checks every shipped diagram).  A function
+that does anything else (loops, raises, subscripts assigned, closures, keyword calls of helpers)
+is called as before.
+"""
+
+from __future__ import annotations
+
+import ast
+import builtins
+import copy
+import functools
+import math
+import operator
+import types
+from dataclasses import dataclass
+from typing import Any
+
+from .inline import _SCOPING, ALLOWED_BUILTINS, parse_plain
+
+#: deepest helper nesting written out (block function -> land -> orifice_flow is 3)
+MAX_DEPTH = 4
+
+_NOVALUE = object()
+_STATEMENTS = (ast.Assign, ast.AugAssign, ast.If, ast.Return, ast.Pass)
+#: what the single-expression inliner refuses, and starred or keyword arguments
+_FORBIDDEN = (*_SCOPING, ast.Starred, ast.keyword)
+
+
+@dataclass(frozen=True)
+class Arg:
+    """One argument of an inlined call: its source text and, when it is a constant of the run
+    (a float parameter written as a literal), its value."""
+
+    text: str
+    value: Any = _NOVALUE
+
+
+@dataclass(frozen=True)
+class Body:
+    """A function that can be inlined: its argument names, its statements with every return in
+    tail position, and the names it assigns."""
+
+    fn: types.FunctionType
+    args: tuple[str, ...]
+    body: tuple[ast.stmt, ...]
+    assigned: frozenset[str]
+
+
+# ---- which functions qualify ---------------------------------------------------------------
+
+
+@functools.cache
+def body_of(fn: Any) -> Body | None:
+    """The inlinable form of ``fn``, or None when it has to be called."""
+    parsed = parse_plain(fn)
+    if parsed is None:
+        return None
+    fdef, stmts = parsed
+    a = fdef.args
+    body = _tail_returns(stmts)
+    if body is None or not _always_returns(body):
+        return None
+    args = tuple(x.arg for x in a.args)
+    _IN_PROGRESS.add(fn)
+    try:
+        body = _Hoist(fn, {n.id for n in ast.walk(fdef) if isinstance(n, ast.Name)}).block(body)
+    finally:
+        _IN_PROGRESS.discard(fn)
+    assigned: set[str] = set()
+    for node in ast.walk(ast.Module(body=body, type_ignores=[])):
+        if isinstance(node, ast.stmt) and not isinstance(node, _STATEMENTS):
+            return None
+        if isinstance(node, _FORBIDDEN):
+            return None
+        if isinstance(node, ast.Assign | ast.AugAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for target in targets:
+                names = _target_names(target)
+                if names is None:
+                    return None
+                assigned |= set(names)
+    known = set(args) | assigned
+    for node in ast.walk(ast.Module(body=body, type_ignores=[])):
+        if isinstance(node, ast.Name) and node.id not in known:
+            if node.id not in fn.__globals__ and node.id not in ALLOWED_BUILTINS:
+                return None
+    return Body(fn, args, tuple(body), frozenset(assigned))
+
+
+_IN_PROGRESS: set[Any] = set()
+
+
+class _Hoist:
+    """Moves the calls of inlinable helpers out of expressions into assignments of their own
+    (``return f + _contact(v, x)`` -> ``r = _contact(v, x); return f + r``), where they can be
+    inlined.  A call in a branch of ``a if c else b`` or after the first operand of
+    ``and``/``or`` stays: it may not run.  The calls keep their order; the rest of the
+    expression is pure, so evaluating it after them changes nothing."""
+
+    def __init__(self, fn: types.FunctionType, used: set[str]):
+        self.fn = fn
+        self.used = used | set(fn.__globals__)
+        self.n = 0
+
+    def block(self, stmts: list[ast.stmt]) -> list[ast.stmt]:
+        out: list[ast.stmt] = []
+        for s in stmts:
+            pre: list[ast.stmt] = []
+            if isinstance(s, ast.If):
+                s = ast.If(self.expr(s.test, pre), self.block(s.body), self.block(s.orelse))
+            elif isinstance(s, ast.Assign | ast.AugAssign):
+                s.value = self.expr(s.value, pre, top=isinstance(s, ast.Assign))
+            elif isinstance(s, ast.Return) and s.value is not None:
+                s.value = self.expr(s.value, pre)
+            out += pre + [s]
+        return out
+
+    def expr(self, node: ast.expr, pre: list[ast.stmt], top: bool = False) -> ast.expr:
+        if isinstance(node, ast.IfExp):
+            node.test = self.expr(node.test, pre)
+            return node
+        if isinstance(node, ast.BoolOp):
+            node.values[0] = self.expr(node.values[0], pre)
+            return node
+        for field, value in ast.iter_fields(node):
+            if isinstance(value, ast.expr):
+                setattr(node, field, self.expr(value, pre))
+            elif isinstance(value, list):
+                setattr(
+                    node,
+                    field,
+                    [self.expr(v, pre) if isinstance(v, ast.expr) else v for v in value],
+                )
+        if top or not self._inlinable(node):
+            return node
+        self.n += 1
+        name = f"{node.func.id}_r{self.n}"  # type: ignore[attr-defined]
+        while name in self.used:
+            self.n += 1
+            name = f"{node.func.id}_r{self.n}"  # type: ignore[attr-defined]
+        self.used.add(name)
+        pre.append(_assign(name, node))
+        return ast.Name(name, ast.Load())
+
+    def _inlinable(self, node: ast.expr) -> bool:
+        if not isinstance(node, ast.Call) or node.keywords or not isinstance(node.func, ast.Name):
+            return False
+        callee = self.fn.__globals__.get(node.func.id)
+        if (
+            callee is self.fn
+            or callee in _IN_PROGRESS
+            or not isinstance(callee, types.FunctionType)
+        ):
+            return False
+        b = body_of(callee)
+        return b is not None and len(b.args) == len(node.args)
+
+
+def calls_helpers(t: Any) -> bool:
+    """Whether a single-expression template (``inline.template``) calls a helper whose body can
+    be written out (its expression alone would still call it)."""
+    return any(isinstance(v, types.FunctionType) and body_of(v) is not None for _, v in t.free)
+
+
+def _target_names(target: ast.expr) -> list[str] | None:
+    if isinstance(target, ast.Name):
+        return [target.id]
+    if isinstance(target, ast.Tuple) and all(isinstance(e, ast.Name) for e in target.elts):
+        return [e.id for e in target.elts]  # type: ignore[attr-defined]
+    return None
+
+
+def _always_returns(stmts: list[ast.stmt]) -> bool:
+    if not stmts:
+        return False
+    last = stmts[-1]
+    if isinstance(last, ast.Return):
+        return True
+    if isinstance(last, ast.If):
+        return _always_returns(last.body) and _always_returns(last.orelse)
+    return False
+
+
+def _tail_returns(stmts: list[ast.stmt]) -> list[ast.stmt] | None:
+    """``stmts`` with every return last on its path: ``if c: ...return`` followed by the rest
+    becomes ``if c: ... else: rest``.  None when a return cannot be moved there."""
+    out: list[ast.stmt] = []
+    for i, s in enumerate(stmts):
+        rest = stmts[i + 1 :]
+        if isinstance(s, ast.Return):
+            return out + [s]  # what follows a return is never run
+        if isinstance(s, ast.If) and _has_return(s):
+            body, orelse = _tail_returns(s.body), _tail_returns(s.orelse)
+            if body is None or orelse is None:
+                return None
+            if rest:
+                if _always_returns(body):
+                    orelse = _tail_returns(orelse + rest) if orelse else _tail_returns(rest)
+                elif orelse and _always_returns(orelse):
+                    body = _tail_returns(body + rest)
+                else:
+                    return None
+            if body is None or orelse is None:
+                return None
+            return out + [ast.If(test=s.test, body=body, orelse=orelse)]
+        out.append(s)
+    return out
+
+
+def _has_return(node: ast.AST) -> bool:
+    return any(isinstance(n, ast.Return) for n in ast.walk(node))
+
+
+# ---- writing a call out ----------------------------------------------------------------------
+
+
+class BodyInliner:
+    """Writes inlined function bodies for one generated module.
+
+    ``namespace`` receives the globals the written code needs (helpers still called, ``math``
+    functions, tuples); ``taken`` are the names already used (locals, globals, reserved), and
+    every name this writes is added to it; ``owner`` maps each temporary to its block."""
+
+    def __init__(self, namespace: dict[str, Any], taken: set[str]):
+        self.namespace = namespace
+        self.taken = taken
+        self.owner: dict[str, str] = {}
+
+    def block_call(
+        self, fn: Any, args: list[Arg], targets: list[tuple[int, str]], bid: str
+    ) -> list[ast.stmt] | None:
+        """Statements that assign ``targets`` (``(index of the returned tuple, local)``) as a
+        call ``fn(*args)`` would, or None when ``fn`` cannot be inlined."""
+        b = body_of(fn)
+        if b is None or len(b.args) != len(args):
+            return None
+        pre, env = self._bind(b, args, bid)
+        stmts = pre + self._body(b, env, bid, ("pick", targets), 1)
+        if stmts is None:
+            return None
+        return _prune(stmts, {name for _, name in targets})
+
+    # -- arguments and names --
+
+    def fresh(self, bid: str, name: str) -> str:
+        base = f"_{bid}_{name}"
+        cand, n = base, 1
+        while cand in self.taken:
+            n += 1
+            cand = f"{base}_{n}"
+        self.taken.add(cand)
+        self.owner[cand] = bid
+        return cand
+
+    def _global(self, base: str, value: Any) -> str:
+        """A namespace global holding ``value`` (reused when one already holds it)."""
+        cand, n = base, 1
+        while True:
+            if self.namespace.get(cand, _NOVALUE) is value:
+                return cand
+            if cand not in self.taken and cand not in self.namespace:
+                break
+            n += 1
+            cand = f"{base}_{n}"
+        self.namespace[cand] = value
+        self.taken.add(cand)
+        return cand
+
+    def _bind(self, b: Body, args: list[Arg], bid: str) -> tuple[list[ast.stmt], dict]:
+        """Statements evaluating the arguments that need it, and the environment: each name of
+        the function -> (the expression that replaces it, its value when a run's constant)."""
+        pre: list[ast.stmt] = []
+        env: dict[str, tuple[ast.expr, Any]] = {}
+        for name, arg in zip(b.args, args, strict=True):
+            simple = arg.text.isidentifier() or _number(arg.text)
+            if name not in b.assigned and (arg.value is not _NOVALUE or simple):
+                node = _constant(arg.value) if arg.value is not _NOVALUE else None
+                env[name] = (node or ast.parse(arg.text, mode="eval").body, arg.value)
+                continue
+            temp = self.fresh(bid, name)  # evaluated once, in argument order
+            pre.append(_assign(temp, ast.parse(arg.text, mode="eval").body))
+            env[name] = (ast.Name(temp, ast.Load()), _NOVALUE)
+        for name in sorted(b.assigned - set(b.args)):
+            env[name] = (ast.Name(self.fresh(bid, name), ast.Load()), _NOVALUE)
+        return pre, env
+
+    def _body(self, b: Body, env: dict, bid: str, ret: tuple, depth: int) -> list[ast.stmt] | None:
+        sub = _Substitute(self, b.fn, env)
+        out: list[ast.stmt] = []
+        for stmt in b.body:
+            written = self._stmt(stmt, sub, bid, ret, depth)
+            if written is None:
+                return None
+            out += written
+        return out
+
+    def _stmt(self, s: ast.stmt, sub: _Substitute, bid: str, ret: tuple, depth: int):
+        if isinstance(s, ast.Return):
+            value = sub.expr(s.value) if s.value is not None else ast.Constant(None)
+            return _returned(value, ret, self, bid)
+        if isinstance(s, ast.If):
+            test = sub.expr(s.test)
+            known = _const_value(test)
+            if known is not _NOVALUE:
+                branch = s.body if known else s.orelse
+                return self._block(branch, sub, bid, ret, depth)
+            body = self._block(s.body, sub, bid, ret, depth)
+            orelse = self._block(s.orelse, sub, bid, ret, depth)
+            if body is None or orelse is None:
+                return None
+            return [ast.If(test=test, body=body or [ast.Pass()], orelse=orelse)]
+        if isinstance(s, ast.Pass):
+            return []
+        if isinstance(s, ast.AugAssign):
+            return [ast.AugAssign(target=sub.store(s.target), op=s.op, value=sub.expr(s.value))]
+        assert isinstance(s, ast.Assign)
+        if len(s.targets) == 1 and depth < MAX_DEPTH:
+            nested = self._nested(s, sub, bid, depth)
+            if nested is not None:
+                return nested
+        return [ast.Assign(targets=[sub.store(t) for t in s.targets], value=sub.expr(s.value))]
+
+    def _block(self, stmts, sub, bid, ret, depth) -> list[ast.stmt] | None:
+        out: list[ast.stmt] = []
+        for stmt in stmts:
+            written = self._stmt(stmt, sub, bid, ret, depth)
+            if written is None:
+                return None
+            out += written
+        return out
+
+    def _nested(self, s: ast.Assign, sub: _Substitute, bid: str, depth: int):
+        """``target = helper(args)``: the helper's body, when it qualifies."""
+        call = s.value
+        if not isinstance(call, ast.Call) or call.keywords or not isinstance(call.func, ast.Name):
+            return None
+        fn = sub.fn.__globals__.get(call.func.id) if call.func.id not in sub.env else None
+        b = body_of(fn) if fn is not None else None
+        if b is None or len(b.args) != len(call.args) or b.fn is sub.fn:
+            return None
+        args = [_arg_of(sub.expr(a)) for a in call.args]
+        pre, env = self._bind(b, args, bid)
+        target = sub.store(s.targets[0])
+        body = self._body(b, env, bid, ("assign", target), depth + 1)
+        return None if body is None else pre + body
+
+
+def _returned(value: ast.expr, ret: tuple, gen: BodyInliner, bid: str) -> list[ast.stmt]:
+    """The assignments a ``return value`` becomes at the call site."""
+    how, where = ret
+    if how == "pick":  # the block function: the schedule's outputs, by index
+        if isinstance(value, ast.Tuple):
+            return [_assign(name, value.elts[k]) for k, name in where]
+        temp = gen.fresh(bid, "ret")
+        out = [_assign(temp, value)]
+        for k, name in where:
+            item = ast.Subscript(ast.Name(temp, ast.Load()), ast.Constant(k), ast.Load())
+            out.append(_assign(name, item))
+        return out
+    target = where
+    if (
+        isinstance(target, ast.Tuple)
+        and isinstance(value, ast.Tuple)
+        and len(target.elts) == len(value.elts)
+        # one by one only when no element reads a name assigned before it
+        and not (_reads(value) & set(_target_names(target) or []))
+    ):
+        return [
+            ast.Assign(targets=[copy.deepcopy(t)], value=v)
+            for t, v in zip(target.elts, value.elts, strict=True)
+        ]
+    return [ast.Assign(targets=[copy.deepcopy(target)], value=value)]
+
+
+def _assign(name: str, value: ast.expr) -> ast.Assign:
+    return ast.Assign(targets=[ast.Name(name, ast.Store())], value=value)
+
+
+def _arg_of(node: ast.expr) -> Arg:
+    value = _const_value(node)
+    return Arg(ast.unparse(node), value if isinstance(value, float) else _NOVALUE)
+
+
+def _number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return text.strip() == text and "_" not in text and text.lower() not in ("nan", "inf")
+
+
+def _constant(value: Any) -> ast.expr | None:
+    """A literal for a finite number or a bool of the run (None for anything else)."""
+    if isinstance(value, bool):
+        return ast.Constant(value)
+    if isinstance(value, int | float) and math.isfinite(value):
+        return ast.parse(repr(value), mode="eval").body
+    return None
+
+
+# ---- substitution and constant folding ---------------------------------------------------------
+
+
+class _Substitute(ast.NodeTransformer):
+    """Rewrites one function's expressions into the caller's names and constants."""
+
+    def __init__(self, gen: BodyInliner, fn: types.FunctionType, env: dict):
+        self.gen = gen
+        self.fn = fn
+        self.env = env
+
+    def expr(self, node: ast.expr) -> ast.expr:
+        return _fold(self.visit(copy.deepcopy(node)))
+
+    def store(self, node: ast.expr) -> ast.expr:
+        if isinstance(node, ast.Tuple):
+            return ast.Tuple([self.store(e) for e in node.elts], ast.Store())
+        assert isinstance(node, ast.Name)
+        return ast.Name(self.env[node.id][0].id, ast.Store())
+
+    def visit_Name(self, node: ast.Name) -> ast.expr:
+        if node.id in self.env:
+            return copy.deepcopy(self.env[node.id][0])
+        value = self.fn.__globals__.get(node.id, _NOVALUE)
+        if value is _NOVALUE:
+            value = getattr(builtins, node.id)
+        literal = _constant(value)
+        if literal is not None:
+            return literal
+        module = self.fn.__module__.replace(".", "_")
+        return ast.Name(self.gen._global(f"G_{module}_{node.id}", value), ast.Load())
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.expr:
+        base = node.value
+        if isinstance(base, ast.Name) and base.id not in self.env:
+            value = self.fn.__globals__.get(base.id)
+            if isinstance(value, types.ModuleType) and hasattr(value, node.attr):
+                # math.sqrt: the function itself, one lookup fewer per use
+                attr = getattr(value, node.attr)
+                literal = _constant(attr)
+                if literal is not None:
+                    return literal
+                name = f"G_{value.__name__.replace('.', '_')}_{node.attr}"
+                return ast.Name(self.gen._global(name, attr), ast.Load())
+        if isinstance(base, ast.Name) and base.id in self.env:
+            value = getattr(self.env[base.id][1], node.attr, _NOVALUE)
+            literal = _constant(value) if value is not _NOVALUE else None
+            if literal is not None:  # a field of a parameter group: the run's constant
+                return literal
+        return self.generic_visit(node)
+
+
+_COMPARE = {
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+}
+
+
+def _const_value(node: ast.expr) -> Any:
+    """The value of a constant expression (numbers, comparisons, not/and/or of them), else
+    ``_NOVALUE``.  Only tests are folded, never arithmetic, so no result changes."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float | bool):
+        return node.value
+    if isinstance(node, ast.UnaryOp):
+        v = _const_value(node.operand)
+        if v is _NOVALUE:
+            return _NOVALUE
+        if isinstance(node.op, ast.USub):
+            return -v
+        if isinstance(node.op, ast.Not):
+            return not v
+        return _NOVALUE
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _COMPARE:
+        left, right = _const_value(node.left), _const_value(node.comparators[0])
+        if left is _NOVALUE or right is _NOVALUE:
+            return _NOVALUE
+        return _COMPARE[type(node.ops[0])](left, right)
+    return _NOVALUE
+
+
+def _fold(node: ast.expr) -> ast.expr:
+    """Folds constant tests: comparisons, ``x if c else y``, ``c and y``, ``c or y``."""
+    for field, value in ast.iter_fields(node):
+        if isinstance(value, ast.expr):
+            setattr(node, field, _fold(value))
+        elif isinstance(value, list):
+            setattr(node, field, [_fold(v) if isinstance(v, ast.expr) else v for v in value])
+    if isinstance(node, ast.Compare):
+        v = _const_value(node)
+        return ast.Constant(v) if v is not _NOVALUE else node
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+        v = _const_value(node)
+        return ast.Constant(v) if v is not _NOVALUE else node
+    if isinstance(node, ast.IfExp):
+        v = _const_value(node.test)
+        if v is not _NOVALUE:
+            return node.body if v else node.orelse
+    if isinstance(node, ast.BoolOp):
+        values = list(node.values)
+        while len(values) > 1:
+            v = _const_value(values[0])
+            if v is _NOVALUE:
+                break
+            # ``a and b`` is b when a is true, a when a is false (``or`` the other way)
+            if bool(v) == isinstance(node.op, ast.And):
+                values.pop(0)
+            else:
+                return values[0]
+        return values[0] if len(values) == 1 else ast.BoolOp(node.op, values)
+    return node
+
+
+# ---- dropping what nothing reads ---------------------------------------------------------------
+
+
+def _prune(stmts: list[ast.stmt], live_out: set[str]) -> list[ast.stmt]:
+    """``stmts`` without the assignments whose names nothing after them reads (the code is
+    pure: the block functions and their helpers have no side effects)."""
+    kept, _ = _prune_block(stmts, set(live_out))
+    return kept
+
+
+def _prune_block(stmts: list[ast.stmt], live: set[str]) -> tuple[list[ast.stmt], set[str]]:
+    out: list[ast.stmt] = []
+    for s in reversed(stmts):
+        if isinstance(s, ast.Pass):
+            continue
+        if isinstance(s, ast.If):
+            body, live_b = _prune_block(s.body, set(live))
+            orelse, live_o = _prune_block(s.orelse, set(live))
+            if not body and not orelse:
+                continue
+            live = live_b | live_o | _reads(s.test)
+            out.append(ast.If(test=s.test, body=body or [ast.Pass()], orelse=orelse))
+            continue
+        target = s.targets[0] if isinstance(s, ast.Assign) else s.target  # type: ignore[attr-defined]
+        names = _target_names(target) or []
+        if not any(n in live for n in names):
+            continue
+        if isinstance(s, ast.Assign):
+            live -= set(names)
+        live |= _reads(s.value) | (set(names) if isinstance(s, ast.AugAssign) else set())
+        out.append(s)
+    out.reverse()
+    return out, live
+
+
+def _reads(node: ast.AST) -> set[str]:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+
+
+def source_lines(stmts: list[ast.stmt], indent: str = "    ") -> list[str]:
+    """The statements as lines of source at ``indent``."""
+    text = ast.unparse(ast.fix_missing_locations(ast.Module(body=stmts, type_ignores=[])))
+    return [indent + line for line in text.splitlines()]
