@@ -128,6 +128,30 @@ def test_xvlc01_lag_differentiator(v0):
     assert np.max(np.abs(tr["road.v"][late] - ideal[late])) < 1e-6 * a * w
 
 
+def test_xvlc01_displacement_is_its_input_so_the_lag_state_drives_only_the_velocity():
+    """fig11's valve drive: the spool displacement x = u does not depend on the lag state z,
+    so z's Jacobian column has one entry (its own row).  Checked against finite differences
+    of the rhs: perturbing z changes no other derivative."""
+    from pathlib import Path
+
+    from blockflow.sparsity import jacobian_pattern
+
+    fig11 = Path(__file__).resolve().parents[1] / "diagrams" / "fig11_signal_feedback.yaml"
+    model = blockflow.compile_diagram(blockflow.load_diagram(fig11))
+    names = model.state_names()
+    z = names.index("drive.z")
+    pattern = jacobian_pattern(model).toarray().astype(bool)
+    assert [names[i] for i in np.flatnonzero(pattern[:, z])] == ["drive.z"]
+    y = np.array(model.y0, dtype=float) + np.array([1e-4, 1e5, 1e-3, 1e-3])
+    base = np.array(model.rhs(0.3, y))
+    bumped = y.copy()
+    bumped[z] += 1e-6
+    column = (np.array(model.rhs(0.3, bumped)) - base) / 1e-6
+    others = np.delete(column, z)
+    assert np.all(others == 0.0)  # measured: exactly 0 (z enters nothing else)
+    assert column[z] == pytest.approx(-1.0 / 1e-4, rel=1e-6)  # d(dz/dt)/dz = -1/tau
+
+
 def test_velc02_integrates_and_transducer_reads_the_port():
     tr = run(
         "  speed: {type: SIN0, params: {f: 2 Hz, a: 0.5, level0: 0.1}}\n"

@@ -57,6 +57,9 @@ class DisplacementSource(Block):
     )
     states = (State("z", "m", "lagged displacement (differentiator state)"),)
     feedthrough = {"v": ("u",), "x": ("u",)}
+    #: x is the input itself: declared, it depends on u's drivers only (not on the lag state z),
+    #: which keeps z out of the Jacobian columns of everything the displacement drives
+    aliases = {"x": "u"}
     state_inputs = ("u",)  # the received force does not act on an ideal motion source
 
     @staticmethod
