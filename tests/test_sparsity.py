@@ -122,8 +122,10 @@ def test_pattern_holds_every_entry_finite_differences_show(which, request):
         f"{which}: {n} states, structural {structural} ({structural / n**2:.3f}), "
         f"seen {numerical} ({numerical / n**2:.3f})"
     )
-    expected = {"fig11": (12, 8), "bank3": (58, 40)}[which]
-    assert (structural, numerical) == expected  # measured; the pattern is 1.5x what is seen
+    # measured; XVLC01's x declared an alias of u took the valve drive's lag state out of the
+    # rows it never reached (fig11 12 -> 11, bank3 58 -> 52); the pattern is ~1.3x what is seen
+    expected = {"fig11": (11, 8), "bank3": (52, 40)}[which]
+    assert (structural, numerical) == expected
     assert np.all(np.diag(pattern))  # a block's derivatives count its own states
 
 
@@ -159,9 +161,10 @@ def test_column_groups_are_structurally_orthogonal_and_greedy():
 
 
 def test_bank_groups_are_its_states_and_bounded_without_the_supply_row(fig11):
-    """Measured for N = 1, 2, 4, 8, 16: groups = n_states = 4 N + 1 (the supply line's row is
-    full: a lower bound for any exact compression), 5 groups once that row is left out (its
-    column, dense, takes one; each cylinder's 4 states share 4 groups with every other)."""
+    """Measured for N = 1, 2, 4, 8, 16: groups = 3 N + 1 (the supply line's row holds every
+    state but the valve drives' lag states, which reach only their own rows: a lower bound for
+    any exact compression), 4 groups once that row is left out (its column, dense, takes one;
+    each cylinder's states share 3 groups with every other)."""
     rows = []
     for n in (1, 2, 4, 8, 16):
         model = bank(n)
@@ -170,14 +173,15 @@ def test_bank_groups_are_its_states_and_bounded_without_the_supply_row(fig11):
         assert _orthogonal(pattern, groups)
         line = next(s.start for s in model.states if s.block == "line")
         widest = int(np.diff(pattern.tocsr().indptr).max())
-        assert widest == model.n_states  # the supply row
+        assert widest == model.n_states - n  # the supply row: all but the N drive lags
         others = np.delete(pattern.toarray(), line, axis=0)
         bounded = column_groups(others)
         rows.append((n, model.n_states, groups.max() + 1, bounded.max() + 1, density(pattern)))
     print("N, states, groups, groups without the supply row, density:", rows)
-    assert [r[2] for r in rows] == [4 * n + 1 for n in (1, 2, 4, 8, 16)]
-    assert [r[3] for r in rows] == [5, 5, 5, 5, 5]
-    assert column_groups(jacobian_pattern(fig11)).max() + 1 == 4  # fig11: dense 4 x 4 block
+    assert [r[2] for r in rows] == [3 * n + 1 for n in (1, 2, 4, 8, 16)]
+    assert [r[3] for r in rows] == [4, 4, 4, 4, 4]
+    # fig11: the 3 x 3 plant block is dense; the drive lag's column shares a group with one
+    assert column_groups(jacobian_pattern(fig11)).max() + 1 == 3
 
 
 def test_small_models_get_no_solver_option(fig11):
