@@ -17,18 +17,23 @@ depend directly on which inputs (``feedthrough``), and pure static functions::
 the block's k-th time event.  Argument names must equal the declared names (checked), so the
 engine can call the functions positionally from generated code with no lookups by name.
 Equation code is plain floats/numpy/math, so the schedule can be compiled as it is.
+
+``params`` may hold a ``Group``: its parameters stay separate in the YAML, the docs and the
+schema, but the functions take the whole group as one argument in its place (``land``, with
+``land.d``, ``land.Cq`` ...), so blocks sharing a parameter set share one short signature.
+Code is shared between blocks by inheritance: a base class marked ``abstract = True`` declares
+what its blocks have in common (ports, parameters, functions); every concrete subclass is
+checked against the contract when it is defined, inherited parts included.
 """
 
 from __future__ import annotations
 
-import inspect
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from .domains import DOMAINS, NOMINAL_SCALE
 from .errors import BlockDefinitionError
-from .units import check_unit
 
 
 @dataclass(frozen=True)
@@ -131,6 +136,20 @@ class Param:
 
 
 @dataclass(frozen=True)
+class Group:
+    """Parameters the block's functions take as one argument named ``name``.
+
+    Each member is still a parameter of its own in a diagram (``d: 18 mm``); the function
+    receives a named tuple of their values (``land.d``).  Members are scalars or choices (a
+    choice arrives as its index, a float), so both backends pass the group as plain floats.
+    """
+
+    name: str
+    description: str
+    params: tuple[Param, ...]
+
+
+@dataclass(frozen=True)
 class State:
     """A continuous state.  ``start`` is a number (SI) or the name of a parameter.
 
@@ -158,10 +177,6 @@ class Mode:
     name: str
     description: str
     start: float | str = 0.0
-
-
-_ARG_FUNCS = ("outputs", "derivatives", "zero_crossings", "initialize")
-_REQUIRED_DOC_SECTIONS = ("AMESim:", "Equations", "Sign convention")
 
 
 class Block:
@@ -194,6 +209,10 @@ class Block:
     unit_rules: ClassVar[dict[str, str]] = {}
 
     outputs: ClassVar[Callable[..., tuple]]
+
+    #: the functions' parameter arguments in order: a parameter's name, or a Group (set from
+    #: ``params`` when the class is defined; ``params`` itself then lists every Param)
+    param_layout: ClassVar[tuple[str | Group, ...]] = ()
 
     # ---- derived declarations ------------------------------------------------------------
     @classmethod
@@ -231,8 +250,31 @@ class Block:
             + cls.input_names()
             + [s.name for s in cls.states]
             + [m.name for m in cls.modes]
-            + [p.name for p in cls.params]
+            + cls.param_argument_names()
         )
+
+    @classmethod
+    def param_argument_names(cls) -> list[str]:
+        """The functions' parameter arguments: parameter names, a group's name in its place."""
+        return [x if isinstance(x, str) else x.name for x in cls.param_layout]
+
+    @classmethod
+    def param_args(cls, values: Mapping[str, Any]) -> list[Any]:
+        """The functions' parameter arguments from the parameter values by name (a group as
+        its named tuple)."""
+        out: list[Any] = []
+        for x in cls.param_layout:
+            if isinstance(x, str):
+                out.append(values[x])
+            else:
+                out.append(cls.group_type(x.name)(*[values[p.name] for p in x.params]))
+        return out
+
+    @classmethod
+    def group_type(cls, name: str) -> type:
+        """The named tuple a group arrives as (an attribute of the class that declared it, so
+        generated modules import it by name)."""
+        return getattr(cls, f"_{name}_group")
 
     @classmethod
     def variable_unit(cls, name: str) -> str:
@@ -260,6 +302,7 @@ class Block:
     @classmethod
     def rule_tree(cls, output: str) -> Any:
         """The parsed unit rule of a signal output (checked when the class was defined)."""
+        from .contract import rule_names
         from .signal_units import parse_rule
 
         cache = cls.__dict__.get("_rule_trees")
@@ -267,7 +310,7 @@ class Block:
             cache = {}
             cls._rule_trees = cache  # type: ignore[attr-defined]
         if output not in cache:
-            cache[output] = parse_rule(cls.unit_rules[output], _rule_names(cls))
+            cache[output] = parse_rule(cls.unit_rules[output], rule_names(cls))
         return cache[output]
 
     @classmethod
@@ -288,171 +331,14 @@ class Block:
     # ---- the contract --------------------------------------------------------------------
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        if cls.__dict__.get("abstract", False):
+        from .contract import contract_problems, declare_groups
+
+        group_problems = declare_groups(cls) if "params" in cls.__dict__ else []
+        if cls.__dict__.get("abstract", False) and not group_problems:
             return
-        problems = list(_contract_problems(cls))
+        problems = group_problems + list(contract_problems(cls))
         if problems:
             raise BlockDefinitionError(
                 f"block class {cls.__module__}.{cls.__qualname__} ({cls.code or 'no code'}) "
                 "breaks the block contract:\n  " + "\n  ".join(problems)
             )
-
-
-def _contract_problems(cls: type[Block]) -> Sequence[str]:
-    out: list[str] = []
-    if not cls.code or not cls.code.replace("_", "").isalnum():
-        out.append("'code' must be the AMESim sub-model name, e.g. 'LAG1'")
-    if not cls.description:
-        out.append("'description' (one line) is missing")
-    doc = inspect.getdoc(cls) or ""
-    for section in _REQUIRED_DOC_SECTIONS:
-        if section not in doc:
-            out.append(f"docstring lacks the '{section}' section")
-    names: list[str] = []
-    numbers: set[int] = set()
-    for port in cls.ports:
-        if port.domain not in DOMAINS:
-            out.append(f"port {port.name!r}: unknown domain {port.domain!r}")
-            continue
-        if port.number in numbers:
-            out.append(f"port number {port.number} used twice")
-        numbers.add(port.number)
-        dom = DOMAINS[port.domain]
-        for role in dom.roles:
-            if role.name not in port.variables and not role.optional:
-                out.append(f"port {port.name!r} lacks the {dom.name} variable {role.name!r}")
-        for role_name, var in port.variables.items():
-            if role_name not in dom.role_names:
-                out.append(
-                    f"port {port.name!r}: {role_name!r} is not a {dom.name} variable "
-                    f"(expected one of {', '.join(dom.role_names)})"
-                )
-            if not isinstance(var, In | Out):
-                out.append(f"port {port.name!r}: {role_name!r} must be In(...) or Out(...)")
-                continue
-            names.append(var.name)
-            if var.unit is not None:
-                _unit_problem(out, f"variable {var.name!r}", var.unit)
-    for v in cls.internals:
-        names.append(v.name)
-        _unit_problem(out, f"internal {v.name!r}", v.unit)
-        if not v.description:
-            out.append(f"internal {v.name!r} lacks a description")
-    for s in cls.states:
-        names.append(s.name)
-        _unit_problem(out, f"state {s.name!r}", s.unit)
-        if not s.description:
-            out.append(f"state {s.name!r} lacks a description")
-    for m in cls.modes:
-        names.append(m.name)
-    param_names = [p.name for p in cls.params]
-    for p in cls.params:
-        names.append(p.name)
-        _unit_problem(out, f"parameter {p.name!r}", p.unit)
-        if not p.description:
-            out.append(f"parameter {p.name!r} lacks a description")
-        if p.kind not in ("scalar", "vector", "choice", "expression", "table"):
-            out.append(f"parameter {p.name!r}: unknown kind {p.kind!r}")
-        if p.kind == "choice" and p.default not in p.choices:
-            out.append(f"parameter {p.name!r}: default {p.default!r} not among its choices")
-        if p.kind == "scalar" and isinstance(p.default, int | float) and p.violates(p.default):
-            out.append(f"parameter {p.name!r}: default {p.default} violates {p.bounds_text()}")
-    for s in cls.states:
-        if isinstance(s.start, str) and s.start not in param_names:
-            out.append(f"state {s.name!r}: start {s.start!r} is not a parameter")
-    for m in cls.modes:
-        if isinstance(m.start, str) and m.start not in param_names:
-            out.append(f"mode {m.name!r}: start {m.start!r} is not a parameter")
-    dupes = {n for n in names if names.count(n) > 1}
-    if dupes or "t" in names or "kind" in names:
-        out.append(f"names must be unique and not 't'/'kind': {sorted(dupes | {'t'} & set(names))}")
-    outs = set(cls.output_names())
-    ins = set(cls.input_names())
-    sources = (
-        ins
-        | {s.name for s in cls.states if s.size == 1}
-        | {p.name for p in cls.params if p.kind == "scalar"}
-    )
-    for o, src in cls.aliases.items():
-        if o not in outs or src.lstrip("-") not in sources:
-            out.append(
-                f"aliases: {o!r} -> {src!r} must map an output to a scalar state, an "
-                "input or a scalar parameter"
-            )
-        elif src.lstrip("-") in ins and src.lstrip("-") not in cls.feedthrough.get(o, ()):
-            out.append(f"aliases: {o!r} copies input {src!r}, so feedthrough must list it")
-    ruled = {
-        v.name
-        for p, _, v in cls.output_vars() + cls.input_vars()  # type: ignore[operator]
-        if p is not None and p.domain == "signal" and v.unit is None
-    } | {s.name for s in cls.states if s.unit == ""}
-    for o, rule in cls.unit_rules.items():
-        if o not in ruled:
-            out.append(
-                f"unit_rules names {o!r}, which is no signal variable or unitless state "
-                "without a declared unit"
-            )
-            continue
-        try:
-            from .signal_units import parse_rule
-
-            parse_rule(rule, _rule_names(cls))
-        except Exception as exc:  # noqa: BLE001 - any fault of the rule text is reported
-            out.append(f"unit_rules[{o!r}] = {rule!r}: {exc}")
-    for i in cls.state_inputs or ():
-        if i not in ins:
-            out.append(f"state_inputs names {i!r}, which is not an input")
-    for o, deps in cls.feedthrough.items():
-        if o not in outs:
-            out.append(f"feedthrough names {o!r}, which is not an output")
-        for d in deps:
-            if d not in ins:
-                out.append(f"feedthrough of {o!r} names {d!r}, which is not an input")
-    expected = cls.argument_names()
-    for fname in _ARG_FUNCS:
-        fn = cls.__dict__.get(fname) or getattr(cls, fname, None)
-        if fn is None:
-            if fname == "outputs" or (fname == "derivatives" and cls.states):
-                out.append(f"{fname}() is missing")
-            continue
-        _signature_problem(out, cls, fname, expected)
-    if cls.states and not hasattr(cls, "derivatives"):
-        out.append("derivatives() is missing")
-    if not cls.states and "derivatives" in cls.__dict__:
-        out.append("derivatives() given but no states declared")
-    if cls.events:
-        if not hasattr(cls, "zero_crossings"):
-            out.append("events declared but zero_crossings() is missing")
-        if cls.event_directions and len(cls.event_directions) != len(cls.events):
-            out.append("event_directions must have one entry per event")
-    if (cls.events or hasattr(cls, "time_events")) and (cls.states or cls.modes):
-        if hasattr(cls, "at_event"):
-            _signature_problem(out, cls, "at_event", ["t", "kind"] + expected[1:])
-        elif cls.modes or cls.events:
-            out.append("events declared but at_event() is missing")
-    if hasattr(cls, "time_events"):
-        _signature_problem(out, cls, "time_events", ["t_end"] + param_names)
-    if hasattr(cls, "event_mask"):
-        _signature_problem(out, cls, "event_mask", param_names)
-    return out
-
-
-def _rule_names(cls: type[Block]) -> set[str]:
-    return set(cls.input_names()) | {p.name for p in cls.params}
-
-
-def _signature_problem(out: list[str], cls: type, fname: str, expected: list[str]) -> None:
-    fn = getattr(cls, fname)
-    if not isinstance(inspect.getattr_static(cls, fname), staticmethod):
-        out.append(f"{fname}() must be a @staticmethod (a pure function)")
-        return
-    got = list(inspect.signature(fn).parameters)
-    if got != expected:
-        out.append(f"{fname}() arguments must be ({', '.join(expected)}); got ({', '.join(got)})")
-
-
-def _unit_problem(out: list[str], what: str, unit: str) -> None:
-    try:
-        check_unit(unit)
-    except Exception:
-        out.append(f"{what}: unknown unit {unit!r}")

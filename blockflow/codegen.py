@@ -124,6 +124,9 @@ def local_names(f: FlatModel, inline: bool = True) -> Names:
     for bid, cls in f.classes.items():
         for p in cls.params:
             wanted.append((("p", bid, p.name), f"P_{bid}_{p.name}", f"P_{bid}__{p.name}"))
+        for g in cls.param_layout:  # a group's named tuple type
+            if not isinstance(g, str):
+                wanted.append((("p", bid, g.name), f"P_{bid}_{g.name}", f"P_{bid}__{g.name}"))
     chosen = choose_names(wanted, reserved_names(f, inline))
     by_kind: dict[str, dict[VarRef, str]] = {"s": {}, "d": {}, "v": {}, "p": {}}
     for (kind, bid, var), name in chosen.items():
@@ -316,7 +319,14 @@ class Generator:
         args = ["t"] + [self._input(inp, computed) for inp in self.f.block_inputs(bid)]
         args += self._state_args(bid)
         args += [f"M[{self.mode_index[(bid, m.name)]}]" for m in cls.modes]
-        args += [self._param(bid, p.name) for p in cls.params]
+        for x in cls.param_layout:
+            if isinstance(x, str):
+                args.append(self._param(bid, x))
+                continue
+            # a group: its named tuple built from the members (literals, or M slots compiled)
+            name = self.names.param[(bid, x.name)]
+            self.namespace[name] = cls.group_type(x.name)
+            args.append(f"{name}({', '.join(self._param(bid, p.name) for p in x.params)})")
         return args
 
     def _arg_values(self, bid: str, computed: set[VarRef]) -> list[Arg]:

@@ -390,8 +390,7 @@ def _check_blocks(d: Diagram, problems: ProblemList) -> None:
                 if callable(s.size):
                     s.size(inst.params)
             if hasattr(cls, "time_events"):
-                pv = [inst.params[p.name] for p in cls.params]
-                cls.time_events(d.experiment.t_end, *pv)
+                cls.time_events(d.experiment.t_end, *cls.param_args(inst.params))
         except (BlockflowError, ValueError, ArithmeticError, TypeError, IndexError) as exc:
             message = str(exc)
             if message.startswith(f"{cls.code}: "):

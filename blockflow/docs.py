@@ -36,6 +36,12 @@ def block_doc(cls: type[Block]) -> str:
                 f"  {p.name:<14} [{p.unit or '-'}] default {p.default!r}{bounds}{choices}: "
                 f"{p.description}"
             )
+    groups = [g for g in cls.param_layout if not isinstance(g, str)]
+    for g in groups:
+        members = ", ".join(p.name for p in g.params)
+        lines.append(
+            f"  group {g.name!r} (one argument of the functions: {members}): {g.description}"
+        )
     if cls.states:
         lines.append("States:")
         for s in cls.states:

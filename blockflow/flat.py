@@ -115,7 +115,8 @@ class FlatModel:
         return [self.inputs[(bid, var.name)] for _, _, var in self.classes[bid].input_vars()]
 
     def param_values(self, bid: str) -> list[Any]:
-        return list(self.params[bid].values())
+        """The block functions' parameter arguments (a group as one named tuple)."""
+        return self.classes[bid].param_args(self.params[bid])
 
     def code(self, bid: str) -> str:
         return self.classes[bid].code
@@ -244,7 +245,7 @@ def _time_events(inst: Any, t_end: float) -> list[tuple[float, str, int]]:
     it is built."""
     from .errors import DiagramError, Problem
 
-    pv = [inst.params[p.name] for p in inst.cls.params]
+    pv = inst.cls.param_args(inst.params)
     out = []
     for k, te in enumerate(inst.cls.time_events(t_end, *pv)):
         if k >= MAX_TIME_EVENTS:
@@ -279,7 +280,7 @@ def _active_events(inst: Any) -> list[int]:
         return []
     if not hasattr(cls, "event_mask"):
         return list(range(len(cls.events)))
-    mask = cls.event_mask(*[inst.params[p.name] for p in cls.params])
+    mask = cls.event_mask(*cls.param_args(inst.params))
     return [k for k, on in enumerate(mask) if on]
 
 

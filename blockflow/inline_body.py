@@ -62,6 +62,8 @@ class Body:
     args: tuple[str, ...]
     body: tuple[ast.stmt, ...]
     assigned: frozenset[str]
+    #: locals assigned exactly once (a constant there replaces the name)
+    once: frozenset[str] = frozenset()
 
 
 # ---- which functions qualify ---------------------------------------------------------------
@@ -85,6 +87,7 @@ def body_of(fn: Any) -> Body | None:
     finally:
         _IN_PROGRESS.discard(fn)
     assigned: set[str] = set()
+    count: dict[str, int] = {}
     for node in ast.walk(ast.Module(body=body, type_ignores=[])):
         if isinstance(node, ast.stmt) and not isinstance(node, _STATEMENTS):
             return None
@@ -97,12 +100,15 @@ def body_of(fn: Any) -> Body | None:
                 if names is None:
                     return None
                 assigned |= set(names)
+                for name in names:
+                    count[name] = count.get(name, 0) + 1
     known = set(args) | assigned
     for node in ast.walk(ast.Module(body=body, type_ignores=[])):
         if isinstance(node, ast.Name) and node.id not in known:
             if node.id not in fn.__globals__ and node.id not in ALLOWED_BUILTINS:
                 return None
-    return Body(fn, args, tuple(body), frozenset(assigned))
+    once = frozenset(n for n, k in count.items() if k == 1 and n not in args)
+    return Body(fn, args, tuple(body), frozenset(assigned), once)
 
 
 _IN_PROGRESS: set[Any] = set()
@@ -290,20 +296,23 @@ class BodyInliner:
         pre: list[ast.stmt] = []
         env: dict[str, tuple[ast.expr, Any]] = {}
         for name, arg in zip(b.args, args, strict=True):
-            simple = arg.text.isidentifier() or _number(arg.text)
-            if name not in b.assigned and (arg.value is not _NOVALUE or simple):
-                node = _constant(arg.value) if arg.value is not _NOVALUE else None
-                env[name] = (node or ast.parse(arg.text, mode="eval").body, arg.value)
+            node = _constant(arg.value) if arg.value is not _NOVALUE else None
+            if node is None and (arg.text.isidentifier() or _number(arg.text)):
+                node = ast.parse(arg.text, mode="eval").body
+            if node is not None and name not in b.assigned:
+                env[name] = (node, arg.value)
                 continue
-            temp = self.fresh(bid, name)  # evaluated once, in argument order
+            # evaluated once, in argument order; a known value (a parameter group) is kept, so
+            # its fields still fold to literals and the temporary is dropped when unread
+            temp = self.fresh(bid, name)
             pre.append(_assign(temp, ast.parse(arg.text, mode="eval").body))
-            env[name] = (ast.Name(temp, ast.Load()), _NOVALUE)
+            env[name] = (ast.Name(temp, ast.Load()), arg.value)
         for name in sorted(b.assigned - set(b.args)):
             env[name] = (ast.Name(self.fresh(bid, name), ast.Load()), _NOVALUE)
         return pre, env
 
     def _body(self, b: Body, env: dict, bid: str, ret: tuple, depth: int) -> list[ast.stmt] | None:
-        sub = _Substitute(self, b.fn, env)
+        sub = _Substitute(self, b.fn, env, b.once)
         out: list[ast.stmt] = []
         for stmt in b.body:
             written = self._stmt(stmt, sub, bid, ret, depth)
@@ -336,7 +345,10 @@ class BodyInliner:
             nested = self._nested(s, sub, bid, depth)
             if nested is not None:
                 return nested
-        return [ast.Assign(targets=[sub.store(t) for t in s.targets], value=sub.expr(s.value))]
+        value = sub.expr(s.value)
+        if len(s.targets) == 1 and sub.propagate(s.targets[0], value):
+            return []  # a constant assigned once: its uses read the literal
+        return [ast.Assign(targets=[sub.store(t) for t in s.targets], value=value)]
 
     def _block(self, stmts, sub, bid, ret, depth) -> list[ast.stmt] | None:
         out: list[ast.stmt] = []
@@ -395,8 +407,13 @@ def _assign(name: str, value: ast.expr) -> ast.Assign:
 
 
 def _arg_of(node: ast.expr) -> Arg:
-    value = _const_value(node)
-    return Arg(ast.unparse(node), value if isinstance(value, float) else _NOVALUE)
+    """A helper's argument: its text, and its value when known (a literal, or a caller's
+    argument of known value passed on by name)."""
+    value = getattr(node, "_bf_value", _NOVALUE)
+    if value is _NOVALUE:
+        value = _const_value(node)
+        value = value if isinstance(value, float) else _NOVALUE
+    return Arg(ast.unparse(node), value)
 
 
 def _number(text: str) -> bool:
@@ -422,10 +439,27 @@ def _constant(value: Any) -> ast.expr | None:
 class _Substitute(ast.NodeTransformer):
     """Rewrites one function's expressions into the caller's names and constants."""
 
-    def __init__(self, gen: BodyInliner, fn: types.FunctionType, env: dict):
+    def __init__(self, gen: BodyInliner, fn: types.FunctionType, env: dict, once=frozenset()):
         self.gen = gen
         self.fn = fn
         self.env = env
+        self.once = once
+
+    def propagate(self, target: ast.expr, value: ast.expr) -> bool:
+        """``x = literal`` (or ``a, b = lit, lit``) with the names assigned nowhere else: the
+        names become the literals, and nothing is written."""
+        names = _target_names(target) or []
+        if isinstance(target, ast.Tuple) and not isinstance(value, ast.Tuple):
+            return False
+        values = value.elts if isinstance(target, ast.Tuple) else [value]
+        if len(values) != len(names) or not all(n in self.once for n in names):
+            return False
+        consts = [_const_value(v) for v in values]
+        if any(c is _NOVALUE for c in consts):
+            return False
+        for name, node, const in zip(names, values, consts, strict=True):
+            self.env[name] = (node, const)
+        return True
 
     def expr(self, node: ast.expr) -> ast.expr:
         return _fold(self.visit(copy.deepcopy(node)))
@@ -438,7 +472,11 @@ class _Substitute(ast.NodeTransformer):
 
     def visit_Name(self, node: ast.Name) -> ast.expr:
         if node.id in self.env:
-            return copy.deepcopy(self.env[node.id][0])
+            new, value = self.env[node.id]
+            new = copy.deepcopy(new)
+            if value is not _NOVALUE:
+                new._bf_value = value  # type: ignore[attr-defined]  # for a helper's arguments
+            return new
         value = self.fn.__globals__.get(node.id, _NOVALUE)
         if value is _NOVALUE:
             value = getattr(builtins, node.id)
