@@ -28,9 +28,11 @@ def out(code: str, inputs: dict, **given) -> dict:
     cls = registry()[code]
     args = [float(inputs.get(v.name, v.default)) for _, _, v in cls.input_vars()]
     args += [float(inputs.get(s.name, 0.0)) for s in cls.states]  # states by name, else 0
+    values = {}
     for p in cls.params:
         value = given.get(p.name, p.default)
-        args.append(float(p.choices.index(value)) if p.kind == "choice" else float(value))
+        values[p.name] = float(p.choices.index(value)) if p.kind == "choice" else float(value)
+    args += cls.param_args(values)  # a parameter group as one argument
     assert not set(given) - {p.name for p in cls.params}
     return dict(zip(cls.output_names(), cls.outputs(0.0, *args), strict=True))
 
@@ -248,7 +250,7 @@ def test_hj020_leakage_internal_and_derivatives():
     cls = registry()["HJ020"]
     values = {**{p.name: p.default for p in cls.params}, **JACK, "k_leak": 3e-12, "m": 5.0}
     q1, q2, f, p1, p2, vel, pos = 2e-5, -1e-5, 100.0, 6e6, 2e6, 0.05, 0.08
-    args = (q1, q2, f, p1, p2, vel, pos, *[values[p.name] for p in cls.params])
+    args = (q1, q2, f, p1, p2, vel, pos, *cls.param_args(values))
     o = dict(zip(cls.output_names(), cls.outputs(0.0, *args), strict=True))
     ql = 3e-12 * (p1 - p2)
     assert o["q_leak"] == pytest.approx(ql, rel=1e-15)

@@ -96,7 +96,7 @@ def neutral_inputs(cls: type[Block]) -> list[float]:
 
 
 def call(fn, cls, t, inputs, states, modes, params):
-    return fn(t, *inputs, *states, *modes, *[params[p.name] for p in cls.params])
+    return fn(t, *inputs, *states, *modes, *cls.param_args(params))
 
 
 def _finite_scalar(x) -> bool:
@@ -193,7 +193,7 @@ def test_outputs_and_derivatives_at_defaults(code):
         zc = call(cls.zero_crossings, cls, 0.0, inputs, states, modes, params)
         assert len(zc) == len(cls.events) and all(_finite_scalar(g) for g in zc), f"{code}: {zc}"
     if hasattr(cls, "time_events"):
-        times = cls.time_events(1.0, *[params[p.name] for p in cls.params])
+        times = cls.time_events(1.0, *cls.param_args(params))
         assert all(math.isfinite(te) for te in times)
 
 

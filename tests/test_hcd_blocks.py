@@ -19,12 +19,14 @@ RHO, NU, BETA = 850.0, 4e-5, 1.7e9
 
 
 def params(code: str, **given) -> list:
-    """Positional parameter values of a block: declared defaults (choices as indices) + given."""
-    out = []
-    for p in block_type(code).params:
+    """The parameter arguments of a block's functions: declared defaults (choices as indices)
+    + given, a group packed as the block's functions receive it."""
+    cls = block_type(code)
+    values = {}
+    for p in cls.params:
         v = given.get(p.name, p.default)
-        out.append(float(p.choices.index(v)) if p.kind == "choice" else float(v))
-    return out
+        values[p.name] = float(p.choices.index(v)) if p.kind == "choice" else float(v)
+    return cls.param_args(values)
 
 
 def run(blocks: str, connections: str, t_end=0.05, dt=1e-4, rtol=1e-10):

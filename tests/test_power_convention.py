@@ -196,7 +196,7 @@ def evaluate(cls: type[Block], inputs, states, modes, params) -> dict:
         [inputs[n] for n in cls.input_names()]
         + [states[s.name] for s in cls.states]
         + [modes[m.name] for m in cls.modes]
-        + [params[p.name] for p in cls.params]
+        + cls.param_args(params)
     )
     out = cls.outputs(0.0, *args)
     vals = {**inputs, **states, **dict(zip(cls.output_names(), out, strict=True))}

@@ -1,39 +1,11 @@
 """BAO011: spool land with annular orifice (motion received at port 3)."""
 
-from blockflow.libraries.hcd._params import LAND_PARAMS
-from blockflow.libraries.hcd._spool import land
+from blockflow.libraries.hcd._spool import SpoolLandBase, metering
 
-from blockflow.block import Block, In, Internal, Out, Port
-
-HYD_PORTS = (
-    Port(
-        1,
-        "p1",
-        "hydraulic",
-        "chamber on the land face (-e side)",
-        pressure=In("p1", "pressure of chamber 1"),
-        flow=Out("q1", "flow entering chamber 1 (= -q)"),
-    ),
-    Port(
-        2,
-        "p2",
-        "hydraulic",
-        "groove (sleeve port) over the metering edge",
-        pressure=In("p2", "pressure of chamber 2"),
-        flow=Out("q2", "flow entering chamber 2 (= q)"),
-    ),
-)
-
-LAND_INTERNALS = (
-    Internal("xs", "m", "spool displacement along the element's own axis e"),
-    Internal("h", "m", "opening xs + lap (negative: covered)"),
-    Internal("area", "m**2", "orifice area"),
-    Internal("q", "m**3/s", "flow from port 1 to port 2"),
-    Internal("Fh", "N", "axial hydraulic force on the spool along +e"),
-)
+from blockflow.block import In, Out, Port
 
 
-class SpoolLand(Block):
+class SpoolLand(SpoolLandBase):
     """Spool land with annular metering orifice, one edge of a spool valve (HCD).
 
     AMESim: BAO011 (HCD spool with annular orifice).  BAO012 is the same element with the
@@ -78,7 +50,7 @@ class SpoolLand(Block):
     code = "BAO011"
     description = "spool land with annular orifice (HCD), motion received at port 3"
     variants = ("BAO012",)
-    ports = HYD_PORTS + (
+    ports = SpoolLandBase.ports + (
         Port(
             3,
             "m3",
@@ -98,8 +70,6 @@ class SpoolLand(Block):
             displacement=Out("x4", "spool displacement into the next element (= x3)"),
         ),
     )
-    internals = LAND_INTERNALS
-    params = LAND_PARAMS
     aliases = {"v4": "v3", "x4": "x3", "xs": "x3"}
     feedthrough = {
         "q1": ("p1", "p2", "x3"),
@@ -115,45 +85,6 @@ class SpoolLand(Block):
     }
 
     @staticmethod
-    def outputs(
-        t,
-        p1,
-        p2,
-        v3,
-        x3,
-        F4,
-        d,
-        d_rod,
-        lap,
-        c,
-        Cq,
-        regime,
-        dp_tr,
-        lambda_crit,
-        area_model,
-        l_min,
-        flow_force,
-        theta,
-        rho,
-        nu,
-    ):
-        h, area, q, fh = land(
-            x3,
-            p1,
-            p2,
-            d,
-            d_rod,
-            lap,
-            c,
-            Cq,
-            regime,
-            dp_tr,
-            lambda_crit,
-            area_model,
-            l_min,
-            flow_force,
-            theta,
-            rho,
-            nu,
-        )
+    def outputs(t, p1, p2, v3, x3, F4, land):
+        h, area, q, fh = metering(x3, p1, p2, land)
         return (-q, q, F4 - fh, v3, x3, x3, h, area, q, fh)

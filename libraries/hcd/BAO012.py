@@ -1,13 +1,11 @@
 """BAO012: spool land with annular orifice (motion received at port 4)."""
 
-from blockflow.libraries.hcd._params import LAND_PARAMS
-from blockflow.libraries.hcd._spool import land
-from blockflow.libraries.hcd.BAO011 import HYD_PORTS, LAND_INTERNALS
+from blockflow.libraries.hcd._spool import SpoolLandBase, metering
 
-from blockflow.block import Block, In, Out, Port
+from blockflow.block import In, Out, Port
 
 
-class SpoolLandReversed(Block):
+class SpoolLandReversed(SpoolLandBase):
     """Spool land with annular metering orifice, mechanical causality reversed (HCD).
 
     AMESim: BAO012 (HCD spool with annular orifice; BAO011 with ports 3 and 4 interchanged in
@@ -44,7 +42,7 @@ class SpoolLandReversed(Block):
     code = "BAO012"
     description = "spool land with annular orifice (HCD), motion received at port 4"
     variants = ("BAO011",)
-    ports = HYD_PORTS + (
+    ports = SpoolLandBase.ports + (
         Port(
             3,
             "m3",
@@ -64,8 +62,6 @@ class SpoolLandReversed(Block):
             displacement=In("x4", "spool displacement into this element"),
         ),
     )
-    internals = LAND_INTERNALS
-    params = LAND_PARAMS
     aliases = {"v3": "v4", "x3": "x4", "xs": "-x4"}
     feedthrough = {
         "q1": ("p1", "p2", "x4"),
@@ -81,45 +77,6 @@ class SpoolLandReversed(Block):
     }
 
     @staticmethod
-    def outputs(
-        t,
-        p1,
-        p2,
-        F3,
-        v4,
-        x4,
-        d,
-        d_rod,
-        lap,
-        c,
-        Cq,
-        regime,
-        dp_tr,
-        lambda_crit,
-        area_model,
-        l_min,
-        flow_force,
-        theta,
-        rho,
-        nu,
-    ):
-        h, area, q, fh = land(
-            -x4,
-            p1,
-            p2,
-            d,
-            d_rod,
-            lap,
-            c,
-            Cq,
-            regime,
-            dp_tr,
-            lambda_crit,
-            area_model,
-            l_min,
-            flow_force,
-            theta,
-            rho,
-            nu,
-        )
+    def outputs(t, p1, p2, F3, v4, x4, land):
+        h, area, q, fh = metering(-x4, p1, p2, land)
         return (-q, q, v4, x4, F3 + fh, -x4, h, area, q, fh)

@@ -1,15 +1,13 @@
 """BRO011: spool land with annular orifice in a movable sleeve (motion received at 3 and 5)."""
 
-from blockflow.libraries.hcd._params import LAND_PARAMS
-from blockflow.libraries.hcd._spool import land
-from blockflow.libraries.hcd.BAO011 import HYD_PORTS, LAND_INTERNALS
+from blockflow.libraries.hcd._spool import SpoolLandBase, metering
 
-from blockflow.block import Block, In, Internal, Out, Port
+from blockflow.block import In, Internal, Out, Port
 
 SLEEVE_INTERNALS = (Internal("xsl", "m", "sleeve displacement along the own axis e"),)
 
 
-class SleeveLand(Block):
+class SleeveLand(SpoolLandBase):
     """Spool land with annular orifice in a movable sleeve (HCD): opening from relative motion.
 
     AMESim: BRO011 (HCD spool with annular orifice and movable sleeve).  BRO012 is the same
@@ -47,7 +45,7 @@ class SleeveLand(Block):
     code = "BRO011"
     description = "spool land in a movable sleeve (HCD), motions received at ports 3 and 5"
     variants = ("BRO012",)
-    ports = HYD_PORTS + (
+    ports = SpoolLandBase.ports + (
         Port(
             3,
             "m3",
@@ -85,8 +83,7 @@ class SleeveLand(Block):
             displacement=Out("x6", "sleeve displacement (= x5)"),
         ),
     )
-    internals = LAND_INTERNALS + SLEEVE_INTERNALS
-    params = LAND_PARAMS
+    internals = SpoolLandBase.internals + SLEEVE_INTERNALS
     _hyd = ("p1", "p2", "x3", "x5")
     feedthrough = {
         "q1": _hyd,
@@ -106,48 +103,6 @@ class SleeveLand(Block):
     }
 
     @staticmethod
-    def outputs(
-        t,
-        p1,
-        p2,
-        v3,
-        x3,
-        F4,
-        v5,
-        x5,
-        F6,
-        d,
-        d_rod,
-        lap,
-        c,
-        Cq,
-        regime,
-        dp_tr,
-        lambda_crit,
-        area_model,
-        l_min,
-        flow_force,
-        theta,
-        rho,
-        nu,
-    ):
-        h, area, q, fh = land(
-            x3 - x5,
-            p1,
-            p2,
-            d,
-            d_rod,
-            lap,
-            c,
-            Cq,
-            regime,
-            dp_tr,
-            lambda_crit,
-            area_model,
-            l_min,
-            flow_force,
-            theta,
-            rho,
-            nu,
-        )
+    def outputs(t, p1, p2, v3, x3, F4, v5, x5, F6, land):
+        h, area, q, fh = metering(x3 - x5, p1, p2, land)
         return (-q, q, F4 - fh, v3, x3, F6 + fh, v5, x5, x3, h, area, q, fh, x5)

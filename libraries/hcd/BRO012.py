@@ -1,14 +1,12 @@
 """BRO012: spool land in a movable sleeve, causality reversed (motion received at 4 and 6)."""
 
-from blockflow.libraries.hcd._params import LAND_PARAMS
-from blockflow.libraries.hcd._spool import land
-from blockflow.libraries.hcd.BAO011 import HYD_PORTS, LAND_INTERNALS
+from blockflow.libraries.hcd._spool import SpoolLandBase, metering
 from blockflow.libraries.hcd.BRO011 import SLEEVE_INTERNALS
 
-from blockflow.block import Block, In, Out, Port
+from blockflow.block import In, Out, Port
 
 
-class SleeveLandReversed(Block):
+class SleeveLandReversed(SpoolLandBase):
     """Spool land in a movable sleeve with both mechanical chains reversed (HCD).
 
     AMESim: BRO012 (BRO011 with the causality of the mechanical ports interchanged).  The
@@ -43,7 +41,7 @@ class SleeveLandReversed(Block):
     code = "BRO012"
     description = "spool land in a movable sleeve (HCD), motions received at ports 4 and 6"
     variants = ("BRO011",)
-    ports = HYD_PORTS + (
+    ports = SpoolLandBase.ports + (
         Port(
             3,
             "m3",
@@ -81,8 +79,7 @@ class SleeveLandReversed(Block):
             displacement=In("x6", "sleeve displacement into this element"),
         ),
     )
-    internals = LAND_INTERNALS + SLEEVE_INTERNALS
-    params = LAND_PARAMS
+    internals = SpoolLandBase.internals + SLEEVE_INTERNALS
     _hyd = ("p1", "p2", "x4", "x6")
     feedthrough = {
         "q1": _hyd,
@@ -102,48 +99,6 @@ class SleeveLandReversed(Block):
     }
 
     @staticmethod
-    def outputs(
-        t,
-        p1,
-        p2,
-        F3,
-        v4,
-        x4,
-        F5,
-        v6,
-        x6,
-        d,
-        d_rod,
-        lap,
-        c,
-        Cq,
-        regime,
-        dp_tr,
-        lambda_crit,
-        area_model,
-        l_min,
-        flow_force,
-        theta,
-        rho,
-        nu,
-    ):
-        h, area, q, fh = land(
-            x6 - x4,
-            p1,
-            p2,
-            d,
-            d_rod,
-            lap,
-            c,
-            Cq,
-            regime,
-            dp_tr,
-            lambda_crit,
-            area_model,
-            l_min,
-            flow_force,
-            theta,
-            rho,
-            nu,
-        )
+    def outputs(t, p1, p2, F3, v4, x4, F5, v6, x6, land):
+        h, area, q, fh = metering(x6 - x4, p1, p2, land)
         return (-q, q, v4, x4, F3 + fh, v6, x6, F5 - fh, -x4, h, area, q, fh, -x6)

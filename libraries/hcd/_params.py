@@ -1,11 +1,13 @@
-"""Parameter declarations shared by the HCD spool-land elements (one list, four blocks)."""
+"""Parameter declarations shared by the HCD spool-land elements (one group, four blocks)."""
 
 import math
 
-from blockflow.libraries.hcd._spool import AREA_MODELS, SWITCH
 from blockflow.libraries.hydraulic._orifice import REGIMES
 
-from blockflow.block import Param
+from blockflow.block import Group, Param
+
+AREA_MODELS = ("clearance", "laminar_overlap")
+SWITCH = ("off", "on")
 
 LAND_PARAMS = (
     Param("d", "m", 0.018, "spool (land) diameter; area gradient w = pi d", gt=0.0),
@@ -30,3 +32,6 @@ LAND_PARAMS = (
     Param("rho", "kg/m**3", 850.0, "fluid density", gt=0.0, fluid="density"),
     Param("nu", "m**2/s", 4.6e-5, "kinematic viscosity", gt=0.0, fluid="viscosity"),
 )
+
+#: the lands' functions take these as one argument, ``land`` (``land.d``, ``land.Cq``, ...)
+LAND = Group("land", "metering edge: geometry, orifice law, flow force, fluid", LAND_PARAMS)

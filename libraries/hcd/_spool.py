@@ -25,48 +25,72 @@ The flow force (``flow_force`` = on) is the steady jet force ``rho q^2 cos(theta
 from __future__ import annotations
 
 import math
+from typing import Any
 
+from blockflow.libraries.hcd._params import AREA_MODELS, LAND, SWITCH
 from blockflow.libraries.hydraulic._orifice import flow_force, laminar_annulus, orifice_flow
 
-AREA_MODELS = ("clearance", "laminar_overlap")
-SWITCH = ("off", "on")
+from blockflow.block import Block, In, Internal, Out, Port
+
+__all__ = ["AREA_MODELS", "SWITCH", "SpoolLandBase", "metering"]
 
 
-def land(
-    xs: float,
-    p1: float,
-    p2: float,
-    d: float,
-    d_rod: float,
-    lap: float,
-    c: float,
-    Cq: float,
-    regime: float,
-    dp_tr: float,
-    lambda_crit: float,
-    area_model: float,
-    l_min: float,
-    flow_force_on: float,
-    theta: float,
-    rho: float,
-    nu: float,
-) -> tuple[float, float, float, float]:
+def metering(xs: float, p1: float, p2: float, land: Any) -> tuple[float, float, float, float]:
     """``(h, A, q, Fh)``: opening, area, flow from port 1 to port 2, axial hydraulic force on
-    the spool along ``+e``."""
-    h = xs + lap
+    the spool along ``+e``, for the displacement ``xs`` of the edge; ``land`` is the blocks'
+    parameter group (``_params.LAND``)."""
+    h = xs + land.lap
     hp = h if h > 0.0 else 0.0
     dp = p1 - p2
-    if area_model == 0.0:
+    d, c, Cq, rho = land.d, land.c, land.Cq, land.rho
+    if land.area_model == 0.0:
         r = math.sqrt(hp * hp + c * c)
         area = math.pi * d * r
-        q_turb = orifice_flow(area, dp, Cq, rho, regime, dp_tr, nu, 2.0 * r, lambda_crit)
+        q_turb = orifice_flow(
+            area, dp, Cq, rho, land.regime, land.dp_tr, land.nu, 2.0 * r, land.lambda_crit
+        )
         q = q_turb
     else:
         area = math.pi * d * hp
-        q_turb = orifice_flow(area, dp, Cq, rho, regime, dp_tr, nu, 2.0 * hp, lambda_crit)
-        seal = (-h if h < 0.0 else 0.0) + l_min
-        q = q_turb + laminar_annulus(d, c, seal, rho * nu, 0.0) * dp
-    fh = p1 * 0.25 * math.pi * (d * d - d_rod * d_rod)
-    if flow_force_on != 0.0:
-        fh -= flow_force(q_turb, area, Cq, rho, math.cos(theta))
+        q_turb = orifice_flow(
+            area, dp, Cq, rho, land.regime, land.dp_tr, land.nu, 2.0 * hp, land.lambda_crit
+        )
+        seal = (-h if h < 0.0 else 0.0) + land.l_min
+        q = q_turb + laminar_annulus(d, c, seal, rho * land.nu, 0.0) * dp
+    fh = p1 * 0.25 * math.pi * (d * d - land.d_rod * land.d_rod)
+    if land.flow_force != 0.0:
+        fh -= flow_force(q_turb, area, Cq, rho, math.cos(land.theta))
     return h, area, q, fh
+
+
+class SpoolLandBase(Block):
+    """What the four HCD spool lands share: the two chambers, the internals and the ``land``
+    parameter group (each land adds its mechanical ports and its ``outputs``)."""
+
+    abstract = True
+    ports = (
+        Port(
+            1,
+            "p1",
+            "hydraulic",
+            "chamber on the land face (-e side)",
+            pressure=In("p1", "pressure of chamber 1"),
+            flow=Out("q1", "flow entering chamber 1 (= -q)"),
+        ),
+        Port(
+            2,
+            "p2",
+            "hydraulic",
+            "groove (sleeve port) over the metering edge",
+            pressure=In("p2", "pressure of chamber 2"),
+            flow=Out("q2", "flow entering chamber 2 (= q)"),
+        ),
+    )
+    internals = (
+        Internal("xs", "m", "spool displacement along the element's own axis e"),
+        Internal("h", "m", "opening xs + lap (negative: covered)"),
+        Internal("area", "m**2", "orifice area"),
+        Internal("q", "m**3/s", "flow from port 1 to port 2"),
+        Internal("Fh", "N", "axial hydraulic force on the spool along +e"),
+    )
+    params = (LAND,)

@@ -1,12 +1,19 @@
 """HJ000: double-acting jack without mass (receives the rod motion)."""
 
-from blockflow.libraries.hydraulic import _jack as jack
-from blockflow.libraries.hydraulic._jack import areas, chamber_rates, stop_force
+from blockflow.libraries.hydraulic._jack import (
+    JACK,
+    START_PRESSURES,
+    JackBase,
+    areas,
+    chamber_rates,
+    stop_force,
+    volumes,
+)
 
-from blockflow.block import Block, In, Internal, Out, Port
+from blockflow.block import In, Internal, Out, Param, Port
 
 
-class Jack(Block):
+class Jack(JackBase):
     """Double-acting hydraulic jack with a massless rod: the motion comes from the load mass.
 
     AMESim: HJ000 (double-acting jack; the moving mass is a separate mass element).  AMESim's
@@ -42,8 +49,7 @@ class Jack(Block):
 
     code = "HJ000"
     description = "double-acting jack, massless rod (motion received from a mass)"
-    ports = (
-        *jack.CHAMBER_PORTS,
+    ports = JackBase.ports + (
         Port(
             3,
             "rod",
@@ -61,8 +67,11 @@ class Jack(Block):
         Internal("V1", "m**3", "cap chamber volume"),
         Internal("V2", "m**3", "annulus chamber volume"),
     )
-    params = jack.params(with_mass=False)
-    states = jack.CHAMBER_STATES
+    params = (
+        JACK,
+        Param("x0", "m", 0.0, "extension when the received displacement x3 is 0"),
+        *START_PRESSURES,
+    )
     feedthrough = {
         "F": ("v3", "x3"),
         "x": ("x3",),
@@ -73,70 +82,15 @@ class Jack(Block):
     }
 
     @staticmethod
-    def outputs(
-        t,
-        q1,
-        q2,
-        v3,
-        x3,
-        pc1,
-        pc2,
-        D,
-        d,
-        stroke,
-        V01,
-        V02,
-        b,
-        k_leak,
-        k_stop,
-        c_stop,
-        beta,
-        x0,
-        p10,
-        p20,
-    ):
-        a1, a2 = areas(D, d)
+    def outputs(t, q1, q2, v3, x3, pc1, pc2, jack, x0, p10, p20):
+        a1, a2 = areas(jack)
         x = x0 - x3
         v = -v3
-        fs = stop_force(x, v, stroke, k_stop, c_stop)
-        vol1 = V01 + a1 * x
-        vol2 = V02 + a2 * (stroke - x)
-        return (
-            pc1,
-            pc2,
-            pc1 * a1 - pc2 * a2 - b * v + fs,
-            x,
-            v,
-            fs,
-            vol1 if vol1 > 1e-3 * V01 else 1e-3 * V01,
-            vol2 if vol2 > 1e-3 * V02 else 1e-3 * V02,
-        )
+        fs = stop_force(x, v, jack.stroke, jack.k_stop, jack.c_stop)
+        vol1, vol2 = volumes(x, a1, a2, jack)
+        return (pc1, pc2, pc1 * a1 - pc2 * a2 - jack.b * v + fs, x, v, fs, vol1, vol2)
 
     @staticmethod
-    def derivatives(
-        t,
-        q1,
-        q2,
-        v3,
-        x3,
-        pc1,
-        pc2,
-        D,
-        d,
-        stroke,
-        V01,
-        V02,
-        b,
-        k_leak,
-        k_stop,
-        c_stop,
-        beta,
-        x0,
-        p10,
-        p20,
-    ):
-        a1, a2 = areas(D, d)
-        dp1, dp2, _, _, _ = chamber_rates(
-            q1, q2, pc1, pc2, x0 - x3, -v3, a1, a2, stroke, V01, V02, k_leak, beta
-        )
-        return (dp1, dp2)
+    def derivatives(t, q1, q2, v3, x3, pc1, pc2, jack, x0, p10, p20):
+        a1, a2 = areas(jack)
+        return chamber_rates(q1, q2, pc1, pc2, x0 - x3, -v3, a1, a2, jack)

@@ -1,12 +1,19 @@
 """HJ020: double-acting jack including the moving mass."""
 
-from blockflow.libraries.hydraulic import _jack as jack
-from blockflow.libraries.hydraulic._jack import areas, chamber_rates, stop_force
+from blockflow.libraries.hydraulic._jack import (
+    JACK,
+    START_PRESSURES,
+    JackBase,
+    areas,
+    chamber_rates,
+    stop_force,
+    volumes,
+)
 
-from blockflow.block import Block, In, Internal, Out, Port, State
+from blockflow.block import In, Internal, Out, Param, Port, State
 
 
-class JackWithMass(Block):
+class JackWithMass(JackBase):
     """Double-acting hydraulic jack whose rod, piston and load mass are inside the element.
 
     AMESim: HJ020 (double-acting jack with the mass of the moving parts, viscous friction,
@@ -49,8 +56,7 @@ class JackWithMass(Block):
 
     code = "HJ020"
     description = "double-acting jack with the moving mass, leakage, friction, end stops"
-    ports = (
-        *jack.CHAMBER_PORTS,
+    ports = JackBase.ports + (
         Port(
             3,
             "rod",
@@ -68,83 +74,29 @@ class JackWithMass(Block):
         Internal("V1", "m**3", "cap chamber volume"),
         Internal("V2", "m**3", "annulus chamber volume"),
     )
-    params = jack.params(with_mass=True)
+    params = (
+        JACK,
+        Param("m", "kg", 200.0, "mass of piston, rod and load", gt=0.0),
+        Param("x0", "m", 0.0, "initial extension"),
+        Param("v0", "m/s", 0.0, "initial extension velocity"),
+        *START_PRESSURES,
+    )
     states = (
-        *jack.CHAMBER_STATES,
+        *JackBase.states,
         State("vel", "m/s", "extension velocity", start="v0"),
         State("pos", "m", "extension", start="x0"),
     )
 
     @staticmethod
-    def outputs(
-        t,
-        q1,
-        q2,
-        F,
-        pc1,
-        pc2,
-        vel,
-        pos,
-        D,
-        d,
-        stroke,
-        V01,
-        V02,
-        m,
-        b,
-        k_leak,
-        k_stop,
-        c_stop,
-        beta,
-        x0,
-        v0,
-        p10,
-        p20,
-    ):
-        a1, a2 = areas(D, d)
-        vol1 = V01 + a1 * pos
-        vol2 = V02 + a2 * (stroke - pos)
-        fs = stop_force(pos, vel, stroke, k_stop, c_stop)
-        return (
-            pc1,
-            pc2,
-            vel,
-            pos,
-            fs,
-            k_leak * (pc1 - pc2),
-            vol1 if vol1 > 1e-3 * V01 else 1e-3 * V01,
-            vol2 if vol2 > 1e-3 * V02 else 1e-3 * V02,
-        )
+    def outputs(t, q1, q2, F, pc1, pc2, vel, pos, jack, m, x0, v0, p10, p20):
+        a1, a2 = areas(jack)
+        vol1, vol2 = volumes(pos, a1, a2, jack)
+        fs = stop_force(pos, vel, jack.stroke, jack.k_stop, jack.c_stop)
+        return (pc1, pc2, vel, pos, fs, jack.k_leak * (pc1 - pc2), vol1, vol2)
 
     @staticmethod
-    def derivatives(
-        t,
-        q1,
-        q2,
-        F,
-        pc1,
-        pc2,
-        vel,
-        pos,
-        D,
-        d,
-        stroke,
-        V01,
-        V02,
-        m,
-        b,
-        k_leak,
-        k_stop,
-        c_stop,
-        beta,
-        x0,
-        v0,
-        p10,
-        p20,
-    ):
-        a1, a2 = areas(D, d)
-        dp1, dp2, _, _, _ = chamber_rates(
-            q1, q2, pc1, pc2, pos, vel, a1, a2, stroke, V01, V02, k_leak, beta
-        )
-        fs = stop_force(pos, vel, stroke, k_stop, c_stop)
-        return (dp1, dp2, (pc1 * a1 - pc2 * a2 - b * vel - F + fs) / m, vel)
+    def derivatives(t, q1, q2, F, pc1, pc2, vel, pos, jack, m, x0, v0, p10, p20):
+        a1, a2 = areas(jack)
+        dp1, dp2 = chamber_rates(q1, q2, pc1, pc2, pos, vel, a1, a2, jack)
+        fs = stop_force(pos, vel, jack.stroke, jack.k_stop, jack.c_stop)
+        return (dp1, dp2, (pc1 * a1 - pc2 * a2 - jack.b * vel - F + fs) / m, vel)

@@ -3,35 +3,31 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from blockflow.block import In, Out, Param, Port, State
+from blockflow.block import Block, Group, In, Out, Param, Port, State
 
-
-def params(with_mass: bool) -> tuple[Param, ...]:
-    """The jacks' parameter declarations, in signature order; HJ020 (the load mass inside)
-    adds the mass ``m`` and the initial velocity ``v0``."""
-    mass = (Param("m", "kg", 200.0, "mass of piston, rod and load", gt=0.0),) if with_mass else ()
-    v0 = (Param("v0", "m/s", 0.0, "initial extension velocity"),) if with_mass else ()
-    x0_text = (
-        "initial extension" if with_mass else "extension when the received displacement x3 is 0"
-    )
-    return (
+#: the parameters both jacks' functions take as one argument, ``jack``
+JACK = Group(
+    "jack",
+    "bore, rod, stroke, dead volumes, friction, leakage, end stops, bulk modulus",
+    (
         Param("D", "m", 0.16, "piston (bore) diameter", gt=0.0),
         Param("d", "m", 0.1, "rod diameter", ge=0.0),
         Param("stroke", "m", 0.22, "stroke length", gt=0.0),
         Param("V01", "m**3", 2e-4, "cap chamber dead volume", gt=0.0),
         Param("V02", "m**3", 2e-4, "annulus chamber dead volume", gt=0.0),
-        *mass,
         Param("b", "N*s/m", 0.0, "viscous friction coefficient", ge=0.0),
         Param("k_leak", "m**3/(s*Pa)", 0.0, "internal leakage conductance", ge=0.0),
         Param("k_stop", "N/m", 1e9, "end-stop contact stiffness", ge=0.0),
         Param("c_stop", "N*s/m", 1e5, "end-stop contact damping", ge=0.0),
         Param("beta", "Pa", 1.7e9, "bulk modulus", gt=0.0, fluid="bulk_modulus"),
-        Param("x0", "m", 0.0, x0_text),
-        *v0,
-        Param("p10", "Pa", 0.0, "initial cap pressure"),
-        Param("p20", "Pa", 0.0, "initial annulus pressure"),
-    )
+    ),
+)
+START_PRESSURES = (
+    Param("p10", "Pa", 0.0, "initial cap pressure"),
+    Param("p20", "Pa", 0.0, "initial annulus pressure"),
+)
 
 
 #: the two chamber ports (C elements: any number of resistive elements join them)
@@ -64,10 +60,10 @@ CHAMBER_STATES = (
 )
 
 
-def areas(D: float, d: float) -> tuple[float, float]:
+def areas(jack: Any) -> tuple[float, float]:
     """Cap (full bore) and annulus areas."""
-    a1 = 0.25 * math.pi * D * D
-    return a1, a1 - 0.25 * math.pi * d * d
+    a1 = 0.25 * math.pi * jack.D * jack.D
+    return a1, a1 - 0.25 * math.pi * jack.d * jack.d
 
 
 def stop_force(x: float, v: float, stroke: float, k_stop: float, c_stop: float) -> float:
@@ -86,33 +82,32 @@ def stop_force(x: float, v: float, stroke: float, k_stop: float, c_stop: float) 
 
 
 def chamber_rates(
-    q1: float,
-    q2: float,
-    p1: float,
-    p2: float,
-    x: float,
-    v: float,
-    a1: float,
-    a2: float,
-    stroke: float,
-    V01: float,
-    V02: float,
-    k_leak: float,
-    beta: float,
-) -> tuple[float, float, float, float, float]:
-    """``dp1/dt, dp2/dt`` and the volumes and leak: ``V1 = V01 + A1 x``,
-    ``V2 = V02 + A2 (stroke - x)``, each floored at 1e-3 of its dead volume."""
-    v1 = V01 + a1 * x
-    v2 = V02 + a2 * (stroke - x)
-    if v1 < 1e-3 * V01:
-        v1 = 1e-3 * V01
-    if v2 < 1e-3 * V02:
-        v2 = 1e-3 * V02
-    q_leak = k_leak * (p1 - p2)
+    q1: float, q2: float, p1: float, p2: float, x: float, v: float, a1: float, a2: float, jack: Any
+) -> tuple[float, float]:
+    """``dp1/dt, dp2/dt`` with ``V1 = V01 + A1 x``, ``V2 = V02 + A2 (stroke - x)``, each
+    floored at 1e-3 of its dead volume, and the leak ``k_leak (p1 - p2)``."""
+    v1, v2 = volumes(x, a1, a2, jack)
+    q_leak = jack.k_leak * (p1 - p2)
     return (
-        beta / v1 * (q1 - a1 * v - q_leak),
-        beta / v2 * (q2 + a2 * v + q_leak),
-        v1,
-        v2,
-        q_leak,
+        jack.beta / v1 * (q1 - a1 * v - q_leak),
+        jack.beta / v2 * (q2 + a2 * v + q_leak),
     )
+
+
+def volumes(x: float, a1: float, a2: float, jack: Any) -> tuple[float, float]:
+    """The chamber volumes at the extension ``x``, floored at 1e-3 of the dead volumes."""
+    v1 = jack.V01 + a1 * x
+    v2 = jack.V02 + a2 * (jack.stroke - x)
+    return (
+        v1 if v1 > 1e-3 * jack.V01 else 1e-3 * jack.V01,
+        v2 if v2 > 1e-3 * jack.V02 else 1e-3 * jack.V02,
+    )
+
+
+class JackBase(Block):
+    """What HJ000 and HJ020 share: the two chambers (ports, pressure states) and, in every
+    function, the ``jack`` parameter group; each jack adds its rod port and its functions."""
+
+    abstract = True
+    ports = CHAMBER_PORTS
+    states = CHAMBER_STATES

@@ -1,15 +1,32 @@
 """MAS005: two-port mass with viscous, Coulomb and static friction and end stops."""
 
+import math
+
 from blockflow.block import Block
 
 from . import _friction_mass as fm
+from ._friction_mass import (
+    _ELASTIC,
+    _IDEAL,
+    AT_LOWER,
+    AT_UPPER,
+    G_ACC,
+    SLIDE_NEG,
+    SLIDE_POS,
+    STUCK,
+    applied,
+    contact,
+    friction_force,
+    settle,
+    sticks,
+)
 
 
 class FrictionMass(Block):
     """Two-port linear mass with friction (viscous, Coulomb, stiction) and end stops.
 
-    AMESim: MAS005 (mass with friction and end stops, 2 ports).  The equations are shared with
-    MECMAS21 (``_friction_mass.py``).
+    AMESim: MAS005 (mass with friction and end stops, 2 ports).  MECMAS21 is this block with a
+    spool's defaults (a subclass).
 
     Equations
     ---------
@@ -62,9 +79,80 @@ class FrictionMass(Block):
     feedthrough = fm.FEEDTHROUGH
     aliases = fm.ALIASES
 
-    outputs = staticmethod(fm.outputs)
-    derivatives = staticmethod(fm.derivatives)
-    zero_crossings = staticmethod(fm.zero_crossings)
-    event_mask = staticmethod(fm.event_mask)
-    at_event = staticmethod(fm.at_event)
-    initialize = staticmethod(fm.initialize)
+    @staticmethod
+    def outputs(t, F1, F2, v, x, phase, mass):
+        fa = F2 - F1 + mass.m * G_ACC * math.sin(mass.theta)
+        fstop = contact(v, x, mass) if mass.stops == _ELASTIC else 0.0
+        if phase == SLIDE_POS or phase == SLIDE_NEG:
+            ff = friction_force(v, phase, mass)
+            a = (fa + fstop - ff) / mass.m
+        elif phase == STUCK:
+            ff, a = fa + fstop, 0.0
+        else:
+            ff, a = 0.0, 0.0
+            if mass.stops == _IDEAL:
+                fstop = -fa
+        return (v, x, -v, -x, a, ff, fstop, phase)
+
+    @staticmethod
+    def derivatives(t, F1, F2, v, x, phase, mass):
+        if phase == SLIDE_POS or phase == SLIDE_NEG:
+            fa = applied(F1, F2, v, x, mass)
+            return ((fa - friction_force(v, phase, mass)) / mass.m, v)
+        return (0.0, 0.0)
+
+    @staticmethod
+    def zero_crossings(t, F1, F2, v, x, phase, mass):
+        fa = applied(F1, F2, v, x, mass)
+        exact = sticks(mass)
+        moving = phase == SLIDE_POS or phase == SLIDE_NEG
+        ideal = mass.stops == _IDEAL
+        hold = mass.Fs if exact else 0.0
+        # inactive functions are constants of the sign that never crosses in their direction
+        return (
+            v if exact and phase == SLIDE_POS else 1.0,
+            v if exact and phase == SLIDE_NEG else -1.0,
+            abs(fa) - mass.Fs if phase == STUCK else -1.0,
+            x - mass.xmin if ideal and moving else 1.0,
+            mass.xmax - x if ideal and moving else 1.0,
+            fa - hold if phase == AT_LOWER else -1.0,
+            -fa - hold if phase == AT_UPPER else -1.0,
+        )
+
+    @staticmethod
+    def at_event(t, kind, F1, F2, v, x, phase, mass):
+        if kind == 3:
+            x = mass.xmin
+        elif kind == 4:
+            x = mass.xmax
+        fa = applied(F1, F2, 0.0, x, mass)
+        if kind == 2:
+            new = SLIDE_POS if fa > 0.0 else SLIDE_NEG
+        elif kind == 5:
+            new = SLIDE_POS
+        elif kind == 6:
+            new = SLIDE_NEG if sticks(mass) else SLIDE_POS
+        else:  # halted (0, 1) or hit a stop (3, 4): at rest, decide what holds it
+            new = settle(x, fa, mass)
+        return (0.0, x, new)
+
+    @staticmethod
+    def event_mask(mass):
+        """Stick-slip events only with event friction and some dry friction, stop events only
+        with ideal stops: smooth friction, no dry friction and elastic stops need none, and the
+        model then integrates without root finding."""
+        exact = sticks(mass)
+        ideal = mass.stops == _IDEAL
+        return (exact, exact, exact, ideal, ideal, ideal, ideal)
+
+    @staticmethod
+    def initialize(t, F1, F2, v, x, phase, mass):
+        """Start states and the consistent start phase (the engine takes modes after states)."""
+        if mass.v0 != 0.0 and not sticks(mass):
+            return (mass.v0, mass.x0, SLIDE_POS)
+        if mass.v0 > 0.0:
+            return (mass.v0, mass.x0, SLIDE_POS)
+        if mass.v0 < 0.0:
+            return (mass.v0, mass.x0, SLIDE_NEG)
+        fa = applied(F1, F2, 0.0, mass.x0, mass)
+        return (0.0, mass.x0, settle(mass.x0, fa, mass))

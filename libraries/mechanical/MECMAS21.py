@@ -1,16 +1,15 @@
 """MECMAS21: HCD mass with friction and end stops (a valve spool, a piston)."""
 
-from blockflow.block import Block
-
 from . import _friction_mass as fm
+from .MAS005 import FrictionMass
 
 
-class SpoolMass(Block):
+class SpoolMass(FrictionMass):
     """Two-port mass with viscous, Coulomb and static friction and end stops (HCD).
 
     AMESim: MECMAS21 (HCD mass with friction and stops; the spool in the paper's Fig. 7).
-    The same equations as MAS005 (``_friction_mass.py``); the defaults are a small spool's
-    (20 g, stops at -/+ 2 mm).
+    MAS005 with a small spool's defaults (20 g, stops at -/+ 2 mm): a subclass, the equations
+    and declarations are MAS005's.
 
     Equations
     ---------
@@ -38,19 +37,4 @@ class SpoolMass(Block):
 
     code = "MECMAS21"
     description = "HCD spool mass with friction and end stops (same equations as MAS005)"
-    ports = fm.PORTS
-    internals = fm.INTERNALS
     params = fm.params(m=0.02, xmin=-2e-3, xmax=2e-3)
-    states = fm.STATES
-    modes = fm.MODES
-    events = fm.EVENTS
-    event_directions = fm.EVENT_DIRECTIONS
-    feedthrough = fm.FEEDTHROUGH
-    aliases = fm.ALIASES
-
-    outputs = staticmethod(fm.outputs)
-    derivatives = staticmethod(fm.derivatives)
-    zero_crossings = staticmethod(fm.zero_crossings)
-    event_mask = staticmethod(fm.event_mask)
-    at_event = staticmethod(fm.at_event)
-    initialize = staticmethod(fm.initialize)

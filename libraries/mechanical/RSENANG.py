@@ -1,9 +1,11 @@
 """RSENANG: rotary angle sensor (inline, signal out)."""
 
-from blockflow.block import Block, In, Out, Port
+from blockflow.block import Out, Port
+
+from ._rotary_sensor import InlineRotarySensor
 
 
-class RotaryAngleSensor(Block):
+class RotaryAngleSensor(InlineRotarySensor):
     """Ideal inline rotary angle sensor: passes the shaft through and emits its angle.
 
     AMESim: RSENANG (blockflow's name; AMESim's rotary transducers play this role).
@@ -32,29 +34,10 @@ class RotaryAngleSensor(Block):
 
     code = "RSENANG"
     description = "inline rotary angle sensor (signal output)"
-    ports = (
-        Port(
-            1,
-            "p1",
-            "rotary",
-            "from the motion producer",
-            torque=Out("T", "torque passed back (= T2)"),
-            speed=In("w", "angular velocity"),
-            angle=In("theta", "angle"),
-        ),
-        Port(
-            2,
-            "p2",
-            "rotary",
-            "to the motion receiver (free: no torque)",
-            optional=True,
-            torque=In("T2", "torque from the port-2 neighbour"),
-            speed=Out("w2", "angular velocity passed on (= w)"),
-            angle=Out("theta2", "angle passed on (= theta)"),
-        ),
+    ports = InlineRotarySensor.ports + (
         Port(3, "out", "signal", "measured angle [rad]", value=Out("y", "angle [rad]", unit="rad")),
     )
-    feedthrough = {"T": ("T2",), "w2": ("w",), "theta2": ("theta",), "y": ("theta",)}
+    feedthrough = {**InlineRotarySensor.feedthrough, "y": ("theta",)}
 
     @staticmethod
     def outputs(t, w, theta, T2):

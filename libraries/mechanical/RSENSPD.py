@@ -1,9 +1,11 @@
 """RSENSPD: rotary angular velocity sensor (inline, signal out)."""
 
-from blockflow.block import Block, In, Out, Port
+from blockflow.block import Out, Port
+
+from ._rotary_sensor import InlineRotarySensor
 
 
-class RotarySpeedSensor(Block):
+class RotarySpeedSensor(InlineRotarySensor):
     """Ideal inline rotary speed sensor: passes the shaft through and emits its angular velocity.
 
     AMESim: RSENSPD (blockflow's name; AMESim's rotary transducers play this role).
@@ -32,26 +34,7 @@ class RotarySpeedSensor(Block):
 
     code = "RSENSPD"
     description = "inline rotary angular velocity sensor (signal output)"
-    ports = (
-        Port(
-            1,
-            "p1",
-            "rotary",
-            "from the motion producer",
-            torque=Out("T", "torque passed back (= T2)"),
-            speed=In("w", "angular velocity"),
-            angle=In("theta", "angle"),
-        ),
-        Port(
-            2,
-            "p2",
-            "rotary",
-            "to the motion receiver (free: no torque)",
-            optional=True,
-            torque=In("T2", "torque from the port-2 neighbour"),
-            speed=Out("w2", "angular velocity passed on (= w)"),
-            angle=Out("theta2", "angle passed on (= theta)"),
-        ),
+    ports = InlineRotarySensor.ports + (
         Port(
             3,
             "out",
@@ -60,7 +43,7 @@ class RotarySpeedSensor(Block):
             value=Out("y", "angular velocity [rad/s]", unit="rad/s"),
         ),
     )
-    feedthrough = {"T": ("T2",), "w2": ("w",), "theta2": ("theta",), "y": ("w",)}
+    feedthrough = {**InlineRotarySensor.feedthrough, "y": ("w",)}
 
     @staticmethod
     def outputs(t, w, theta, T2):

@@ -1,7 +1,7 @@
-"""The equations of a two-port mass with viscous, Coulomb and static friction and end stops.
-
-Shared by MAS005 (mechanical library) and MECMAS21 (HCD library's spool mass): both classes
-take their declarations and functions from here, so the physics exists once.
+"""Declarations and helpers of a two-port mass with viscous, Coulomb and static friction and
+end stops: MAS005 (``FrictionMass``) declares the block with these; MECMAS21 is a subclass of it
+with a spool's defaults, so the physics exists once.  The functions take the parameters as one
+group, ``mass`` (``mass.m``, ``mass.Fc``, ...).
 
 Phases (the mode ``phase``): 0 stuck, 1 sliding in +x (or moving, with smooth friction),
 2 sliding in -x, 3 held at the lower stop, 4 held at the upper stop.  In the held phases the
@@ -11,8 +11,9 @@ state derivatives are zero, so ``v = 0`` and ``x`` are exact.
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from blockflow.block import In, Internal, Mode, Out, Param, Port, State
+from blockflow.block import Group, In, Internal, Mode, Out, Param, Port, State
 
 G_ACC = 9.80665
 
@@ -67,9 +68,9 @@ FEEDTHROUGH = {"a": ("F1", "F2"), "Ff": ("F1", "F2"), "Fstop": ("F1", "F2")}
 ALIASES = {"v1": "v", "x1": "x", "v2": "-v", "x2": "-x"}
 
 
-def params(m: float, xmin: float, xmax: float) -> tuple[Param, ...]:
-    """The parameter declarations (defaults differ between the two blocks)."""
-    return (
+def params(m: float, xmin: float, xmax: float) -> tuple[Group]:
+    """The parameter group (its defaults differ between the two blocks)."""
+    members = (
         Param("m", "kg", m, "mass", gt=0.0),
         Param("theta", "rad", 0.0, "inclination (+90 degree: port-1 direction points down)"),
         Param("v0", "m/s", 0.0, "initial velocity"),
@@ -99,157 +100,51 @@ def params(m: float, xmin: float, xmax: float) -> tuple[Param, ...]:
         Param("kc", "N/m", 1e8, "elastic stops: contact stiffness", ge=0.0),
         Param("cc", "N*s/m", 1e4, "elastic stops: contact damping (push only)", ge=0.0),
     )
+    return (Group("mass", "mass, friction law and end stops", members),)
 
 
-def _applied(F1, F2, v, x, m, theta, stops, xmin, xmax, kc, cc):
+def applied(F1: float, F2: float, v: float, x: float, mass: Any) -> float:
     """Net force on the mass without friction (and without ideal-stop reactions)."""
-    f = F2 - F1 + m * G_ACC * math.sin(theta)
-    if stops == _ELASTIC:
-        return f + _contact(v, x, xmin, xmax, kc, cc)
+    f = F2 - F1 + mass.m * G_ACC * math.sin(mass.theta)
+    if mass.stops == _ELASTIC:
+        return f + contact(v, x, mass)
     return f
 
 
-def _contact(v, x, xmin, xmax, kc, cc):
-    if x < xmin:
-        return max(kc * (xmin - x) - cc * v, 0.0)
-    if x > xmax:
-        return -max(kc * (x - xmax) + cc * v, 0.0)
+def contact(v: float, x: float, mass: Any) -> float:
+    """The elastic stops' push-only contact force along +x."""
+    if x < mass.xmin:
+        return max(mass.kc * (mass.xmin - x) - mass.cc * v, 0.0)
+    if x > mass.xmax:
+        return -max(mass.kc * (x - mass.xmax) + mass.cc * v, 0.0)
     return 0.0
 
 
-def _sticks(friction, Fc, Fs) -> bool:
+def sticks(mass: Any) -> bool:
     """Exact stick-slip needs dry friction: without it (Fc = Fs = 0) a mass at rest under zero
     force would sit exactly on its breakaway threshold, and event friction is then the plain
     viscous law, integrated without events."""
-    return friction == _EVENTS_FRICTION and (Fc > 0.0 or Fs > 0.0)
+    return mass.friction == _EVENTS_FRICTION and (mass.Fc > 0.0 or mass.Fs > 0.0)
 
 
-def _friction(v, phase, cv, Fc, friction, v_eps):
-    if friction == _SMOOTH:
-        return cv * v + Fc * math.tanh(v / v_eps)
-    return cv * v + (Fc if phase == SLIDE_POS else -Fc)
+def friction_force(v: float, phase: float, mass: Any) -> float:
+    """Viscous plus Coulomb friction opposing +x while sliding."""
+    if mass.friction == _SMOOTH:
+        return mass.cv * v + mass.Fc * math.tanh(v / mass.v_eps)
+    return mass.cv * v + (mass.Fc if phase == SLIDE_POS else -mass.Fc)
 
 
-def _settle(x, fa, Fc, Fs, friction, stops, xmin, xmax):
+def settle(x: float, fa: float, mass: Any) -> float:
     """The phase of a mass at rest (v = 0) at ``x`` under the net applied force ``fa``."""
-    sticks = _sticks(friction, Fc, Fs)
-    hold = Fs if sticks else 0.0
-    if stops == _IDEAL:
-        if x <= xmin and fa <= hold:
+    exact = sticks(mass)
+    hold = mass.Fs if exact else 0.0
+    if mass.stops == _IDEAL:
+        if x <= mass.xmin and fa <= hold:
             return AT_LOWER
-        if x >= xmax and -fa <= hold:
+        if x >= mass.xmax and -fa <= hold:
             return AT_UPPER
-    if not sticks:
+    if not exact:
         return SLIDE_POS
-    if abs(fa) <= Fs:
+    if abs(fa) <= mass.Fs:
         return STUCK
     return SLIDE_POS if fa > 0.0 else SLIDE_NEG
-
-
-# The functions below are the blocks' own (argument names are the declarations').
-def outputs(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
-):
-    fa = F2 - F1 + m * G_ACC * math.sin(theta)
-    fstop = _contact(v, x, xmin, xmax, kc, cc) if stops == _ELASTIC else 0.0
-    if phase == SLIDE_POS or phase == SLIDE_NEG:
-        ff = _friction(v, phase, cv, Fc, friction, v_eps)
-        a = (fa + fstop - ff) / m
-    elif phase == STUCK:
-        ff, a = fa + fstop, 0.0
-    else:
-        ff, a = 0.0, 0.0
-        if stops == _IDEAL:
-            fstop = -fa
-    return (v, x, -v, -x, a, ff, fstop, phase)
-
-
-def derivatives(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
-):
-    if phase == SLIDE_POS or phase == SLIDE_NEG:
-        fa = _applied(F1, F2, v, x, m, theta, stops, xmin, xmax, kc, cc)
-        return ((fa - _friction(v, phase, cv, Fc, friction, v_eps)) / m, v)
-    return (0.0, 0.0)
-
-
-def zero_crossings(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
-):
-    fa = _applied(F1, F2, v, x, m, theta, stops, xmin, xmax, kc, cc)
-    exact = _sticks(friction, Fc, Fs)
-    moving = phase == SLIDE_POS or phase == SLIDE_NEG
-    ideal = stops == _IDEAL
-    hold = Fs if exact else 0.0
-    # inactive functions are constants of the sign that never crosses in their direction
-    return (
-        v if exact and phase == SLIDE_POS else 1.0,
-        v if exact and phase == SLIDE_NEG else -1.0,
-        abs(fa) - Fs if phase == STUCK else -1.0,
-        x - xmin if ideal and moving else 1.0,
-        xmax - x if ideal and moving else 1.0,
-        fa - hold if phase == AT_LOWER else -1.0,
-        -fa - hold if phase == AT_UPPER else -1.0,
-    )
-
-
-def at_event(
-    t,
-    kind,
-    F1,
-    F2,
-    v,
-    x,
-    phase,
-    m,
-    theta,
-    v0,
-    x0,
-    cv,
-    Fc,
-    Fs,
-    friction,
-    v_eps,
-    stops,
-    xmin,
-    xmax,
-    kc,
-    cc,
-):
-    if kind == 3:
-        x = xmin
-    elif kind == 4:
-        x = xmax
-    fa = _applied(F1, F2, 0.0, x, m, theta, stops, xmin, xmax, kc, cc)
-    if kind == 2:
-        new = SLIDE_POS if fa > 0.0 else SLIDE_NEG
-    elif kind == 5:
-        new = SLIDE_POS
-    elif kind == 6:
-        new = SLIDE_NEG if _sticks(friction, Fc, Fs) else SLIDE_POS
-    else:  # halted (0, 1) or hit a stop (3, 4): at rest, decide what holds it
-        new = _settle(x, fa, Fc, Fs, friction, stops, xmin, xmax)
-    return (0.0, x, new)
-
-
-def event_mask(m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc):
-    """Stick-slip events only with event friction and some dry friction, stop events only with
-    ideal stops: smooth friction, no dry friction and elastic stops need none, and the model then
-    integrates without root finding."""
-    exact = _sticks(friction, Fc, Fs)
-    ideal = stops == _IDEAL
-    return (exact, exact, exact, ideal, ideal, ideal, ideal)
-
-
-def initialize(
-    t, F1, F2, v, x, phase, m, theta, v0, x0, cv, Fc, Fs, friction, v_eps, stops, xmin, xmax, kc, cc
-):
-    """Start states and the consistent start phase (the engine takes modes after states)."""
-    if v0 != 0.0 and not _sticks(friction, Fc, Fs):
-        return (v0, x0, SLIDE_POS)
-    if v0 > 0.0:
-        return (v0, x0, SLIDE_POS)
-    if v0 < 0.0:
-        return (v0, x0, SLIDE_NEG)
-    fa = _applied(F1, F2, 0.0, x0, m, theta, stops, xmin, xmax, kc, cc)
-    return (0.0, x0, _settle(x0, fa, Fc, Fs, friction, stops, xmin, xmax))
