@@ -12,7 +12,7 @@ the chain rule gives ``J = F_x + F_u S V_x`` (``S``: which driver sums into whic
 columns of ``F_x`` and ``V_x`` (each driver depends on its own subsystem's states) and of
 ``F_u`` (only the rows that read ``u_k``) are sparse: the *augmented* pattern, rows
 ``(f, v)`` against columns ``(x, u)``, groups into as many groups as one subsystem has states
-plus the shared ones (6 for the bank, for every N).  One evaluation of ``F`` per group, with
+plus the shared ones (4 for the bank, for every N).  One evaluation of ``F`` per group, with
 the group's states and inputs perturbed and the drivers' values returned beside the
 derivatives, gives all of ``F_x``, ``F_u`` and ``V_x``: exact to finite-difference accuracy,
 nothing assumed about linearity.

@@ -2,7 +2,8 @@
 
 * The bank of N cylinders on one supply (``diagrams/families/cylinder_bank.py``): the supply
   line's two summed inputs (its flows, its cylinders' swept volumes) become variables of their
-  own, and the augmented pattern needs 5 groups for every N >= 3 (the plain pattern: 4 N + 1).
+  own, and the augmented pattern needs 4 groups for every N >= 3 (the plain pattern: 3 N + 1,
+  the supply row holding every state but the N valve drive lags).
 * The assembled Jacobian against central differences of the plain ``rhs``, column by column,
   at random states: they agree to forward-difference accuracy, entry by entry against its
   row's largest entry, and nothing falls outside the plain pattern.
@@ -41,18 +42,19 @@ def central_jacobian(model, t: float, y: np.ndarray) -> np.ndarray:
     return (up - down) / (2 * h)
 
 
-def test_the_bank_splits_the_supply_inputs_into_five_groups_for_every_n():
-    """Measured: groups 5 for N = 3, 4, 8, 16 (plain: 13, 17, 33, 65); the drivers are the
-    pump, the relief valve and 3 flows per cylinder, and one swept volume per cylinder."""
+def test_the_bank_splits_the_supply_inputs_into_four_groups_for_every_n():
+    """Measured: groups 4 for N = 3, 4, 8, 16 (plain: 10, 13, 25, 49 = 3 N + 1: XVLC01's x
+    is an alias of u, so the drive lags reach only their own rows); the drivers are the pump,
+    the relief valve and 3 flows per cylinder, and one swept volume per cylinder."""
     for n in (3, 4, 8, 16):
         model = bank(n)
         c = find_chain(model)
         assert c is not None
         assert c.inputs == (("line", "q"), ("line", "Vb"))
         assert len(c.drivers) == 2 + 3 * n + n
-        assert c.n_groups == 5
+        assert c.n_groups == 4
         plain = int(column_groups(cached_pattern(model)).max()) + 1
-        assert c.plain_groups == model.n_states == plain
+        assert c.plain_groups == plain == 3 * n + 1 == model.n_states - n
         a = c.pattern.toarray()
         for g in range(c.n_groups):  # structurally orthogonal in the augmented pattern
             assert a[:, c.groups == g].sum(axis=1).max() <= 1
@@ -92,7 +94,7 @@ def test_chain_jacobian_is_the_finite_difference_jacobian(bank4):
     print(f"deviation: from central {central:.2e}, from forward differences {forward:.2e}")
     assert central < 5e-6
     assert forward < 3e-7
-    assert jac.calls[0] == 3 * (1 + 5)
+    assert jac.calls[0] == 3 * (1 + 4)
 
 
 def test_split_rhs_is_rhs_with_the_inputs_as_arguments(bank4):
