@@ -16,9 +16,9 @@ writes a block function's statements into the generated function instead of call
   ``return`` is the last statement on its path and writes the caller's targets.
 
 The operations that remain are the function's own, in its order, on the same values: results are
-bit-identical to calling it (``tests/test_solver.py`` checks every shipped diagram).  A function
-that does anything else (loops, raises, subscripts assigned, closures, keyword calls of helpers)
-is called as before.
+bit-identical to calling it (``tests/test_inline_body.py`` checks every shipped diagram and
+every block at each value of its choice parameters).  A function that does anything else
+(loops, raises, subscripts assigned, closures, keyword calls of helpers) is called as before.
 """
 
 from __future__ import annotations
@@ -429,7 +429,9 @@ def _constant(value: Any) -> ast.expr | None:
     if isinstance(value, bool):
         return ast.Constant(value)
     if isinstance(value, int | float) and math.isfinite(value):
-        return ast.parse(repr(value), mode="eval").body
+        # as the builtin type: a numpy float's repr is np.float64(...), a call
+        plain = int(value) if isinstance(value, int) else float(value)
+        return ast.parse(repr(plain), mode="eval").body
     return None
 
 

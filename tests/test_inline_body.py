@@ -15,6 +15,7 @@ from blockflow.libraries.hydraulic._jack import stop_force
 from blockflow.libraries.hydraulic._orifice import orifice_flow
 
 import blockflow
+import blockflow.registry
 from blockflow.inline_body import Arg, BodyInliner, body_of, source_lines
 
 
@@ -114,3 +115,97 @@ def test_fig11_rhs_has_no_block_calls_and_no_constant_tests():
     for _ in range(20):
         y = model.y0 + rng.normal(size=4) * np.array([1e-3, 2e6, 1e-2, 1e-2])
         assert model.rhs(0.3, y) == plain.rhs(0.3, y)
+
+
+# ---- every shipped diagram and every block: inlined == called, bit for bit ---------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+DIAGRAMS = sorted(
+    p for p in (ROOT / "diagrams").rglob("*.yaml") if not p.name.endswith(".sweep.yaml")
+)
+
+
+def _outcome(fn, *args):
+    """What a model function gives: its floats (NaN equal to NaN), or the exception's type
+    (a non-finite derivative is diagnosed the same way on both sides)."""
+    try:
+        return np.asarray(fn(*args), dtype=float)
+    except Exception as exc:  # noqa: BLE001 - compared, not hidden
+        return type(exc)
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, type) or isinstance(b, type):
+        return a is b
+    return a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+
+
+def _mismatches(fast, plain, seed: int, n: int = 12) -> list[str]:
+    """``rhs``, ``record`` and ``zero_crossings`` of the two models at ``n`` random states,
+    times and (where the model has modes) mode values 0..4: every state moved by up to its
+    magnitude and its nominal (stops, overlaps and flow reversals are crossed)."""
+    rng = np.random.default_rng(seed)
+    nominal = np.array([s.nominal for s in fast.states for _ in range(s.size)])
+    bad = []
+    for k in range(n):
+        y = fast.y0 * (1 + rng.uniform(-1, 1, fast.n_states)) + nominal * rng.uniform(
+            -1, 1, fast.n_states
+        )
+        t = float(rng.uniform(0.0, 1.0))
+        if fast.modes and k % 2:
+            values = rng.integers(0, 5, len(fast.modes)).astype(float).tolist()
+            fast.modes[:] = plain.modes[:] = values
+        pairs = [
+            ("rhs", fast.rhs, plain.rhs, (t, y)),
+            ("record", fast.record, plain.record, (t, y.tolist())),
+        ]
+        if fast.zero_crossings is not None:
+            pairs.append(("zero_crossings", fast.zero_crossings, plain.zero_crossings, (t, y)))
+        for name, f, g, args in pairs:
+            a, b = _outcome(f, *args), _outcome(g, *args)
+            if not _same(a, b):
+                bad.append(f"{name} at t = {t}, y = {y.tolist()}, modes {fast.modes}: {a} != {b}")
+    return bad
+
+
+@pytest.mark.parametrize("path", DIAGRAMS, ids=[str(p.relative_to(ROOT)) for p in DIAGRAMS])
+def test_every_shipped_diagram_gives_the_called_values_with_bodies_written_out(path):
+    d = blockflow.load_diagram(path)
+    fast = blockflow.compile_diagram(d)
+    plain = blockflow.compile_diagram(blockflow.load_diagram(path), inline=False)
+    assert not _mismatches(fast, plain, seed=11)
+
+
+def _choice_variants(cls) -> list[dict[str, str]]:
+    """The defaults, then each choice parameter at each of its other values in turn (the
+    choices are what the inliner folds)."""
+    out: list[dict[str, str]] = [{}]
+    for p in cls.params:
+        if p.kind == "choice":
+            out += [{f"ut.{p.name}": c} for c in p.choices if c != p.default]
+    return out
+
+
+def test_every_block_gives_the_called_values_with_bodies_written_out(tmp_path):
+    """Every registered block in the every-block tier's diagram (driven by steps), at its
+    defaults and at every value of each choice parameter: the Python backend's code with the
+    block functions written out and their constant tests folded gives what calling them gives,
+    bit for bit.  Measured: 63 blocks, 101 variants."""
+    import every_block as eb
+
+    scenario = next(s for s in eb.SCENARIOS if s.name == "step_at_0")
+    bad, variants, inlined = [], 0, 0
+    for code in eb.library_codes():
+        path = tmp_path / f"{code}.yaml"
+        path.write_text(eb.diagram_text(code, scenario, "lsoda", tmp_path), encoding="utf-8")
+        cls = blockflow.registry.block_type(code)
+        for over in _choice_variants(cls):
+            fast = blockflow.compile_diagram(blockflow.load_diagram(path, over))
+            plain = blockflow.compile_diagram(blockflow.load_diagram(path, over), inline=False)
+            inlined += "# ut: " in fast.source
+            bad += [f"{code} {over}: {m}" for m in _mismatches(fast, plain, seed=len(bad))]
+            variants += 1
+    print(
+        f"{len(eb.library_codes())} blocks, {variants} variants, {inlined} with a body written out"
+    )
+    assert not bad, "\n".join(bad[:10])
