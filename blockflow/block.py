@@ -271,6 +271,13 @@ class Block:
         return out
 
     @classmethod
+    def declared_params(cls) -> tuple[Param | Group, ...]:
+        """``params`` as declared, each group whole: what a subclass extends to keep the groups
+        (``params = Base.declared_params() + (Param(...),)``; ``Base.params`` lists the members
+        one by one, and they would become separate arguments)."""
+        return tuple(x if isinstance(x, Group) else cls.param(x) for x in cls.param_layout)  # type: ignore[misc]
+
+    @classmethod
     def group_type(cls, name: str) -> type:
         """The named tuple a group arrives as (an attribute of the class that declared it, so
         generated modules import it by name)."""

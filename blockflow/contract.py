@@ -216,7 +216,24 @@ def _signature_problem(out: list[str], cls: type, fname: str, expected: list[str
         return
     got = list(inspect.signature(fn).parameters)
     if got != expected:
-        out.append(f"{where} arguments must be ({', '.join(expected)}); got ({', '.join(got)})")
+        out.append(
+            f"{where} arguments must be ({', '.join(expected)}); got ({', '.join(got)})"
+            + _lost_group_hint(cls, got, expected)
+        )
+
+
+def _lost_group_hint(cls: type, got: list[str], expected: list[str]) -> str:
+    """A hint when the functions take a base's group that this class's ``params`` flattened
+    (``Base.params + (...)`` lists the group's members one by one)."""
+    for base in cls.__mro__[1:]:
+        for g in getattr(base, "param_layout", ()):
+            if isinstance(g, Group) and g.name in got and g.name not in expected:
+                return (
+                    f"; hint: {g.name!r} is {base.__qualname__}'s parameter group, and "
+                    f"{base.__qualname__}.params lists its members one by one: extend "
+                    f"{base.__qualname__}.declared_params() to keep it one argument"
+                )
+    return ""
 
 
 def _unit_problem(out: list[str], what: str, unit: str) -> None:

@@ -232,3 +232,27 @@ def test_an_abstract_base_with_a_broken_group_is_refused_too():
     with pytest.raises(BlockDefinitionError, match="group 'empty' has no parameters"):
         type("Base", (Block,), {"abstract": True, "params": (Group("empty", "nothing", ()),)})
     assert math.isfinite(GroupLag.param("tau").gt)  # the module's own classes were accepted
+
+
+def test_a_subclass_that_flattens_its_bases_group_is_told_to_extend_declared_params():
+    class GroupBase(Block):
+        abstract = True
+        ports = (Port(1, "out", "signal", "output", value=Out("y", "the level")),)
+        params = (LAG,)
+
+        @staticmethod
+        def outputs(t, lag):
+            return (lag.k,)
+
+    extra = Param("gain", "", 1.0, "a gain")
+    with pytest.raises(BlockDefinitionError) as info:
+        _define(GroupBase, params=GroupBase.params + (extra,))
+    message = str(info.value)
+    assert "arguments must be (t, k, tau, law, gain); got (t, lag)" in message
+    assert "hint: 'lag' is " in message and "GroupBase.declared_params() to keep it" in message
+    ok = _define(
+        GroupBase,
+        params=GroupBase.declared_params() + (extra,),
+        outputs=staticmethod(lambda t, lag, gain: (gain * lag.k,)),
+    )
+    assert ok.argument_names() == ["t", "lag", "gain"] and ok.declared_params()[0] is LAG
