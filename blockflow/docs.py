@@ -42,6 +42,7 @@ def block_doc(cls: type[Block]) -> str:
         lines.append(
             f"  group {g.name!r} (one argument of the functions: {members}): {g.description}"
         )
+    lines.append(f"Functions' arguments: ({', '.join(cls.argument_names())})")
     if cls.states:
         lines.append("States:")
         for s in cls.states:

@@ -164,6 +164,7 @@ def test_generated_doc_lists_every_declaration(code):
     text = block_doc(cls)
     names = cls.input_names() + cls.output_names() + [p.name for p in cls.params]
     names += [s.name for s in cls.states] + [m.name for m in cls.modes]
+    names += [g.name for g in cls.param_layout if not isinstance(g, str)]  # groups too
     for name in names:
         assert re.search(rf"\b{re.escape(name)}\b", text), f"{code}: doc does not list {name}"
 

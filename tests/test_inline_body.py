@@ -190,7 +190,8 @@ def test_every_block_gives_the_called_values_with_bodies_written_out(tmp_path):
     """Every registered block in the every-block tier's diagram (driven by steps), at its
     defaults and at every value of each choice parameter: the Python backend's code with the
     block functions written out and their constant tests folded gives what calling them gives,
-    bit for bit.  Measured: 63 blocks, 101 variants."""
+    bit for bit.  Measured: 57 blocks, 93 variants, 63 of them with the block's body written
+    out (the rest are single expressions, aliases or functions that are called)."""
     import every_block as eb
 
     scenario = next(s for s in eb.SCENARIOS if s.name == "step_at_0")
