@@ -1,9 +1,13 @@
 """Benchmark: the compiled backend on fig11 against the shared hand-written reference, one run.
 
     python3 tests/benchmark_compiled.py [--repeat 7] [--skip-process] [--skip-sweep]
+    python3 tests/benchmark_compiled.py --same-driver [--repeat 7]
 
-Not a test; prints ratios.  Three parts, each side measured in the same run, interleaved:
+Not a test; prints ratios.  Each side measured in the same run, interleaved:
 
+0. **Same driver** (``--same-driver``: this part alone): blockflow's Python backend and the
+   reference's own rhs, both driven by odeint per segment (``odeint_reference``), CPU time,
+   minimum of ``--repeat``, with each side's rhs calls and CPU time per call.
 1. **Solve** (model set-up and compilation excluded on every side): the reference
    (``digital_cylinder.simulate``, LSODA rtol 1e-8, its own setting), blockflow's Python backend
    (LSODA rtol 1e-8, the diagram's) and the compiled backend (RODAS4) at several rtol, all
@@ -20,6 +24,7 @@ Not a test; prints ratios.  Three parts, each side measured in the same run, int
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import subprocess
@@ -55,13 +60,14 @@ def _model(form: str, rtol: str):
     return blockflow.compile_diagram(d)
 
 
-def odeint_reference(dc, p, rtol: float = 1e-8) -> float:
+def odeint_reference(dc, p, rtol: float = 1e-8, counter: list[int] | None = None) -> float:
     """The reference's right-hand side driven the way blockflow's Python backend drives its
     own: odeint (LSODA) per segment between the input's breakpoints, output at the 0.1 ms
-    print grid, the reference's atol.  Returns the wall time."""
+    print grid, the reference's atol.  Returns the wall time; ``counter[0]`` counts the rhs
+    calls."""
     from scipy.integrate import odeint
 
-    counter = [0]
+    counter = [0] if counter is None else counter
     rhs = dc.make_rhs_feedback(p, counter)
     bp = dc.breakpoints(p)
     y = dc.initial_state(p)
@@ -74,6 +80,53 @@ def odeint_reference(dc, p, rtol: float = 1e-8) -> float:
                     tfirst=True, mxstep=1_000_000)  # fmt: skip
         y = ys[-1]
     return time.perf_counter() - t0
+
+
+def _cpu(fn) -> float:
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
+
+
+def _per_call(rhs, t: float, y, n: int = 20000) -> float:
+    """CPU seconds per call of ``rhs(t, y)``, best of 5 loops of ``n`` calls."""
+    best = math.inf
+    for _ in range(5):
+        t0 = time.process_time()
+        for _ in range(n):
+            rhs(t, y)
+        best = min(best, (time.process_time() - t0) / n)
+    return best
+
+
+def same_driver_table(repeat: int) -> None:
+    """The Python backend against the reference's rhs on the same driver (odeint per segment,
+    LSODA rtol 1e-8): CPU time (``time.process_time``: the machine is shared), interleaved, the
+    minimum of ``repeat``; each side's rhs evaluations and CPU time per rhs call at the start
+    state, and blockflow's error against the tight reference."""
+    dc = reference_module()
+    print(f"0. Python backend vs hand-written model on the same driver, CPU time, min of {repeat}")
+    print(f"{'input':<10} {'side':<22} {'solve':>9} {'rhs calls':>9} {'us/call':>8} {'error':>10}")
+    for form in ("ramp", "staircase"):
+        p = reference_params(*CASE, form)
+        grid, x_tight = reference_trace(*CASE, form, method="DOP853", rtol=1e-10)
+        model = _model(form, "1e-8")
+        tr = blockflow.simulate(model, backend="python")  # warm
+        cpu_ref, cpu_py = [], []
+        for _ in range(repeat):
+            cpu_ref.append(_cpu(lambda: odeint_reference(dc, p)))  # noqa: B023
+            cpu_py.append(_cpu(lambda: blockflow.simulate(model, backend="python")))  # noqa: B023
+        counter = [0]
+        odeint_reference(dc, p, counter=counter)
+        us_ref = _per_call(dc.make_rhs_feedback(p, [0]), 0.1, dc.initial_state(p)) * 1e6
+        us_py = _per_call(model.rhs, 0.1, np.asarray(model.y0)) * 1e6
+        e = float(np.max(np.abs(on_grid(tr.t, tr["piston.x"], grid) - x_tight)))
+        ref, py = min(cpu_ref), min(cpu_py)
+        print(f"{form:<10} {'reference rhs, odeint':<22} {ref * 1e3:>7.1f}ms "
+              f"{counter[0]:>9} {us_ref:>8.2f}")  # fmt: skip
+        print(f"{'':<10} {'python backend':<22} {py * 1e3:>7.1f}ms "
+              f"{tr.stats['rhs_evaluations']:>9} {us_py:>8.2f} {e:>9.1e}m"
+              f"   python backend / reference = {py / ref:.2f}")  # fmt: skip
 
 
 def solve_table(repeat: int) -> None:
@@ -161,11 +214,16 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--skip-process", action="store_true", help="only the solve table")
     ap.add_argument("--skip-sweep", action="store_true", help="no A-C sweep timing")
+    ap.add_argument("--same-driver", action="store_true",
+                    help="only the Python backend vs the reference's rhs, CPU time")  # fmt: skip
     a = ap.parse_args()
     if not REFERENCE.is_file():
         print(f"{REFERENCE} not found: this benchmark needs the shared reference model",
               file=sys.stderr)  # fmt: skip
         return 2
+    same_driver_table(a.repeat)
+    if a.same_driver:
+        return 0
     solve_table(a.repeat)
     if not a.skip_process:
         process_table(max(3, a.repeat // 2), not a.skip_sweep)
