@@ -320,9 +320,13 @@ def test_the_engine_reads_a_lazy_time_event_program_only_up_to_its_bound():
     from blockflow.errors import DiagramError, Location
     from blockflow.model import MAX_TIME_EVENTS, _time_events
 
-    class Endless:
+    class Endless:  # the part of a block class the compiler reads here
         code = "ENDLESS"
         params = ()
+
+        @staticmethod
+        def param_args(values):  # no parameters (a Block builds groups here)
+            return []
 
         @staticmethod
         def time_events(t_end):
