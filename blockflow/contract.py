@@ -35,12 +35,13 @@ def declare_groups(cls: type[Block]) -> list[str]:
         if isinstance(item, Group):
             layout.append(item)
             flat += item.params
-            bad = [p.name for p in item.params if p.kind not in ("scalar", "choice")]
-            if bad:
-                out.append(
-                    f"group {item.name!r}: {', '.join(bad)} must be scalar or choice parameters "
-                    "(a group is passed as floats)"
-                )
+            for p in item.params:
+                if p.kind not in ("scalar", "choice"):
+                    out.append(
+                        f"group {item.name!r}: parameter {p.name!r} is a {p.kind}; a group holds "
+                        f"scalar and choice parameters only (it is passed as floats); hint: "
+                        f"declare {p.name!r} in params beside the group"
+                    )
             if not item.params:
                 out.append(f"group {item.name!r} has no parameters")
             if not item.description:

@@ -216,7 +216,8 @@ def test_group_mistakes_are_refused_when_the_class_is_defined():
             outputs=staticmethod(lambda t, g, g2: (0.0,)),
         )
     message = str(info.value)
-    assert "group 'g': w must be scalar or choice parameters" in message
+    assert "group 'g': parameter 'w' is a vector; a group holds scalar and choice" in message
+    assert "hint: declare 'w' in params beside the group" in message
     assert "group 'g' lacks a description" in message
     assert "names must be unique" in message and "'g'" in message
     with pytest.raises(BlockDefinitionError, match="neither a Param nor a Group"):
