@@ -19,26 +19,33 @@ The operations that remain are the function's own, in its order, on the same val
 bit-identical to calling it (``tests/test_inline_body.py`` checks every shipped diagram and
 every block at each value of its choice parameters).  A function that does anything else
 (loops, raises, subscripts assigned, closures, keyword calls of helpers) is called as before.
+The rewriting of expressions, the folding of constant tests and the dropping of unread
+assignments are ``inline_fold.py``'s.
 """
 
 from __future__ import annotations
 
 import ast
-import builtins
 import copy
 import functools
-import math
-import operator
 import types
 from dataclasses import dataclass
 from typing import Any
 
 from .inline import _SCOPING, ALLOWED_BUILTINS, parse_plain
+from .inline_fold import (
+    NOVALUE,
+    Substitute,
+    const_value,
+    constant,
+    prune,
+    reads,
+    target_names,
+)
 
 #: deepest helper nesting written out (block function -> land -> orifice_flow is 3)
 MAX_DEPTH = 4
 
-_NOVALUE = object()
 _STATEMENTS = (ast.Assign, ast.AugAssign, ast.If, ast.Return, ast.Pass)
 #: what the single-expression inliner refuses, and starred or keyword arguments
 _FORBIDDEN = (*_SCOPING, ast.Starred, ast.keyword)
@@ -50,7 +57,7 @@ class Arg:
     (a float parameter written as a literal), its value."""
 
     text: str
-    value: Any = _NOVALUE
+    value: Any = NOVALUE
 
 
 @dataclass(frozen=True)
@@ -96,7 +103,7 @@ def body_of(fn: Any) -> Body | None:
         if isinstance(node, ast.Assign | ast.AugAssign):
             targets = node.targets if isinstance(node, ast.Assign) else [node.target]
             for target in targets:
-                names = _target_names(target)
+                names = target_names(target)
                 if names is None:
                     return None
                 assigned |= set(names)
@@ -186,14 +193,6 @@ def calls_helpers(t: Any) -> bool:
     return any(isinstance(v, types.FunctionType) and body_of(v) is not None for _, v in t.free)
 
 
-def _target_names(target: ast.expr) -> list[str] | None:
-    if isinstance(target, ast.Name):
-        return [target.id]
-    if isinstance(target, ast.Tuple) and all(isinstance(e, ast.Name) for e in target.elts):
-        return [e.id for e in target.elts]  # type: ignore[attr-defined]
-    return None
-
-
 def _always_returns(stmts: list[ast.stmt]) -> bool:
     if not stmts:
         return False
@@ -262,7 +261,7 @@ class BodyInliner:
         stmts = pre + self._body(b, env, bid, ("pick", targets), 1)
         if stmts is None:
             return None
-        return _prune(stmts, {name for _, name in targets})
+        return prune(stmts, {name for _, name in targets})
 
     # -- arguments and names --
 
@@ -280,7 +279,7 @@ class BodyInliner:
         """A namespace global holding ``value`` (reused when one already holds it)."""
         cand, n = base, 1
         while True:
-            if self.namespace.get(cand, _NOVALUE) is value:
+            if self.namespace.get(cand, NOVALUE) is value:
                 return cand
             if cand not in self.taken and cand not in self.namespace:
                 break
@@ -296,7 +295,7 @@ class BodyInliner:
         pre: list[ast.stmt] = []
         env: dict[str, tuple[ast.expr, Any]] = {}
         for name, arg in zip(b.args, args, strict=True):
-            node = _constant(arg.value) if arg.value is not _NOVALUE else None
+            node = constant(arg.value) if arg.value is not NOVALUE else None
             if node is None and (arg.text.isidentifier() or _number(arg.text)):
                 node = ast.parse(arg.text, mode="eval").body
             if node is not None and name not in b.assigned:
@@ -308,11 +307,11 @@ class BodyInliner:
             pre.append(_assign(temp, ast.parse(arg.text, mode="eval").body))
             env[name] = (ast.Name(temp, ast.Load()), arg.value)
         for name in sorted(b.assigned - set(b.args)):
-            env[name] = (ast.Name(self.fresh(bid, name), ast.Load()), _NOVALUE)
+            env[name] = (ast.Name(self.fresh(bid, name), ast.Load()), NOVALUE)
         return pre, env
 
     def _body(self, b: Body, env: dict, bid: str, ret: tuple, depth: int) -> list[ast.stmt] | None:
-        sub = _Substitute(self, b.fn, env, b.once)
+        sub = Substitute(self, b.fn, env, b.once)
         out: list[ast.stmt] = []
         for stmt in b.body:
             written = self._stmt(stmt, sub, bid, ret, depth)
@@ -321,14 +320,14 @@ class BodyInliner:
             out += written
         return out
 
-    def _stmt(self, s: ast.stmt, sub: _Substitute, bid: str, ret: tuple, depth: int):
+    def _stmt(self, s: ast.stmt, sub: Substitute, bid: str, ret: tuple, depth: int):
         if isinstance(s, ast.Return):
             value = sub.expr(s.value) if s.value is not None else ast.Constant(None)
             return _returned(value, ret, self, bid)
         if isinstance(s, ast.If):
             test = sub.expr(s.test)
-            known = _const_value(test)
-            if known is not _NOVALUE:
+            known = const_value(test)
+            if known is not NOVALUE:
                 branch = s.body if known else s.orelse
                 return self._block(branch, sub, bid, ret, depth)
             body = self._block(s.body, sub, bid, ret, depth)
@@ -359,7 +358,7 @@ class BodyInliner:
             out += written
         return out
 
-    def _nested(self, s: ast.Assign, sub: _Substitute, bid: str, depth: int):
+    def _nested(self, s: ast.Assign, sub: Substitute, bid: str, depth: int):
         """``target = helper(args)``: the helper's body, when it qualifies."""
         call = s.value
         if not isinstance(call, ast.Call) or call.keywords or not isinstance(call.func, ast.Name):
@@ -393,7 +392,7 @@ def _returned(value: ast.expr, ret: tuple, gen: BodyInliner, bid: str) -> list[a
         and isinstance(value, ast.Tuple)
         and len(target.elts) == len(value.elts)
         # one by one only when no element reads a name assigned before it
-        and not (_reads(value) & set(_target_names(target) or []))
+        and not (reads(value) & set(target_names(target) or []))
     ):
         return [
             ast.Assign(targets=[copy.deepcopy(t)], value=v)
@@ -409,10 +408,10 @@ def _assign(name: str, value: ast.expr) -> ast.Assign:
 def _arg_of(node: ast.expr) -> Arg:
     """A helper's argument: its text, and its value when known (a literal, or a caller's
     argument of known value passed on by name)."""
-    value = getattr(node, "_bf_value", _NOVALUE)
-    if value is _NOVALUE:
-        value = _const_value(node)
-        value = value if isinstance(value, float) else _NOVALUE
+    value = getattr(node, "_bf_value", NOVALUE)
+    if value is NOVALUE:
+        value = const_value(node)
+        value = value if isinstance(value, float) else NOVALUE
     return Arg(ast.unparse(node), value)
 
 
@@ -422,193 +421,6 @@ def _number(text: str) -> bool:
     except ValueError:
         return False
     return text.strip() == text and "_" not in text and text.lower() not in ("nan", "inf")
-
-
-def _constant(value: Any) -> ast.expr | None:
-    """A literal for a finite number or a bool of the run (None for anything else)."""
-    if isinstance(value, bool):
-        return ast.Constant(value)
-    if isinstance(value, int | float) and math.isfinite(value):
-        # as the builtin type: a numpy float's repr is np.float64(...), a call
-        plain = int(value) if isinstance(value, int) else float(value)
-        return ast.parse(repr(plain), mode="eval").body
-    return None
-
-
-# ---- substitution and constant folding ---------------------------------------------------------
-
-
-class _Substitute(ast.NodeTransformer):
-    """Rewrites one function's expressions into the caller's names and constants."""
-
-    def __init__(self, gen: BodyInliner, fn: types.FunctionType, env: dict, once=frozenset()):
-        self.gen = gen
-        self.fn = fn
-        self.env = env
-        self.once = once
-
-    def propagate(self, target: ast.expr, value: ast.expr) -> bool:
-        """``x = literal`` (or ``a, b = lit, lit``) with the names assigned nowhere else: the
-        names become the literals, and nothing is written."""
-        names = _target_names(target) or []
-        if isinstance(target, ast.Tuple) and not isinstance(value, ast.Tuple):
-            return False
-        values = value.elts if isinstance(target, ast.Tuple) else [value]
-        if len(values) != len(names) or not all(n in self.once for n in names):
-            return False
-        consts = [_const_value(v) for v in values]
-        if any(c is _NOVALUE for c in consts):
-            return False
-        for name, node, const in zip(names, values, consts, strict=True):
-            self.env[name] = (node, const)
-        return True
-
-    def expr(self, node: ast.expr) -> ast.expr:
-        return _fold(self.visit(copy.deepcopy(node)))
-
-    def store(self, node: ast.expr) -> ast.expr:
-        if isinstance(node, ast.Tuple):
-            return ast.Tuple([self.store(e) for e in node.elts], ast.Store())
-        assert isinstance(node, ast.Name)
-        return ast.Name(self.env[node.id][0].id, ast.Store())
-
-    def visit_Name(self, node: ast.Name) -> ast.expr:
-        if node.id in self.env:
-            new, value = self.env[node.id]
-            new = copy.deepcopy(new)
-            if value is not _NOVALUE:
-                new._bf_value = value  # type: ignore[attr-defined]  # for a helper's arguments
-            return new
-        value = self.fn.__globals__.get(node.id, _NOVALUE)
-        if value is _NOVALUE:
-            value = getattr(builtins, node.id)
-        literal = _constant(value)
-        if literal is not None:
-            return literal
-        module = self.fn.__module__.replace(".", "_")
-        return ast.Name(self.gen._global(f"G_{module}_{node.id}", value), ast.Load())
-
-    def visit_Attribute(self, node: ast.Attribute) -> ast.expr:
-        base = node.value
-        if isinstance(base, ast.Name) and base.id not in self.env:
-            value = self.fn.__globals__.get(base.id)
-            if isinstance(value, types.ModuleType) and hasattr(value, node.attr):
-                # math.sqrt: the function itself, one lookup fewer per use
-                attr = getattr(value, node.attr)
-                literal = _constant(attr)
-                if literal is not None:
-                    return literal
-                name = f"G_{value.__name__.replace('.', '_')}_{node.attr}"
-                return ast.Name(self.gen._global(name, attr), ast.Load())
-        if isinstance(base, ast.Name) and base.id in self.env:
-            value = getattr(self.env[base.id][1], node.attr, _NOVALUE)
-            literal = _constant(value) if value is not _NOVALUE else None
-            if literal is not None:  # a field of a parameter group: the run's constant
-                return literal
-        return self.generic_visit(node)
-
-
-_COMPARE = {
-    ast.Eq: operator.eq,
-    ast.NotEq: operator.ne,
-    ast.Lt: operator.lt,
-    ast.LtE: operator.le,
-    ast.Gt: operator.gt,
-    ast.GtE: operator.ge,
-}
-
-
-def _const_value(node: ast.expr) -> Any:
-    """The value of a constant expression (numbers, comparisons, not/and/or of them), else
-    ``_NOVALUE``.  Only tests are folded, never arithmetic, so no result changes."""
-    if isinstance(node, ast.Constant) and isinstance(node.value, int | float | bool):
-        return node.value
-    if isinstance(node, ast.UnaryOp):
-        v = _const_value(node.operand)
-        if v is _NOVALUE:
-            return _NOVALUE
-        if isinstance(node.op, ast.USub):
-            return -v
-        if isinstance(node.op, ast.Not):
-            return not v
-        return _NOVALUE
-    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _COMPARE:
-        left, right = _const_value(node.left), _const_value(node.comparators[0])
-        if left is _NOVALUE or right is _NOVALUE:
-            return _NOVALUE
-        return _COMPARE[type(node.ops[0])](left, right)
-    return _NOVALUE
-
-
-def _fold(node: ast.expr) -> ast.expr:
-    """Folds constant tests: comparisons, ``x if c else y``, ``c and y``, ``c or y``."""
-    for field, value in ast.iter_fields(node):
-        if isinstance(value, ast.expr):
-            setattr(node, field, _fold(value))
-        elif isinstance(value, list):
-            setattr(node, field, [_fold(v) if isinstance(v, ast.expr) else v for v in value])
-    if isinstance(node, ast.Compare):
-        v = _const_value(node)
-        return ast.Constant(v) if v is not _NOVALUE else node
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
-        v = _const_value(node)
-        return ast.Constant(v) if v is not _NOVALUE else node
-    if isinstance(node, ast.IfExp):
-        v = _const_value(node.test)
-        if v is not _NOVALUE:
-            return node.body if v else node.orelse
-    if isinstance(node, ast.BoolOp):
-        values = list(node.values)
-        while len(values) > 1:
-            v = _const_value(values[0])
-            if v is _NOVALUE:
-                break
-            # ``a and b`` is b when a is true, a when a is false (``or`` the other way)
-            if bool(v) == isinstance(node.op, ast.And):
-                values.pop(0)
-            else:
-                return values[0]
-        return values[0] if len(values) == 1 else ast.BoolOp(node.op, values)
-    return node
-
-
-# ---- dropping what nothing reads ---------------------------------------------------------------
-
-
-def _prune(stmts: list[ast.stmt], live_out: set[str]) -> list[ast.stmt]:
-    """``stmts`` without the assignments whose names nothing after them reads (the code is
-    pure: the block functions and their helpers have no side effects)."""
-    kept, _ = _prune_block(stmts, set(live_out))
-    return kept
-
-
-def _prune_block(stmts: list[ast.stmt], live: set[str]) -> tuple[list[ast.stmt], set[str]]:
-    out: list[ast.stmt] = []
-    for s in reversed(stmts):
-        if isinstance(s, ast.Pass):
-            continue
-        if isinstance(s, ast.If):
-            body, live_b = _prune_block(s.body, set(live))
-            orelse, live_o = _prune_block(s.orelse, set(live))
-            if not body and not orelse:
-                continue
-            live = live_b | live_o | _reads(s.test)
-            out.append(ast.If(test=s.test, body=body or [ast.Pass()], orelse=orelse))
-            continue
-        target = s.targets[0] if isinstance(s, ast.Assign) else s.target  # type: ignore[attr-defined]
-        names = _target_names(target) or []
-        if not any(n in live for n in names):
-            continue
-        if isinstance(s, ast.Assign):
-            live -= set(names)
-        live |= _reads(s.value) | (set(names) if isinstance(s, ast.AugAssign) else set())
-        out.append(s)
-    out.reverse()
-    return out, live
-
-
-def _reads(node: ast.AST) -> set[str]:
-    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
 
 
 def source_lines(stmts: list[ast.stmt], indent: str = "    ") -> list[str]:
