@@ -248,14 +248,17 @@ def reason_of(message: str) -> str:
     return first[:120]
 
 
-def run_case(code: str, scenario: Scenario, solver: str, base: Path) -> Outcome:
-    """Build, compile and run one case.  A ``BlockflowError`` is a refusal; anything else
-    propagates (the test fails on it with its traceback)."""
+def run_case(
+    code: str, scenario: Scenario, solver: str, base: Path, backend: str | None = None
+) -> Outcome:
+    """Build, compile and run one case (on ``backend``, else the run's default).  A
+    ``BlockflowError`` is a refusal; anything else propagates (the test fails on it with its
+    traceback)."""
     base.mkdir(parents=True, exist_ok=True)
     path = base / f"{code}_{scenario.name}_{solver}.yaml"
     path.write_text(diagram_text(code, scenario, solver, base), encoding="utf-8")
     try:
-        trace = simulate(compile_diagram(load_diagram(path)))
+        trace = simulate(compile_diagram(load_diagram(path)), backend=backend)
     except BlockflowError as exc:
         msg = str(exc)
         return Outcome(code, scenario.name, solver, "refused", reason_of(msg), msg, exc, path=path)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 numba = pytest.importorskip("numba")
 
@@ -123,6 +124,54 @@ def test_every_block_runs_on_both_backends(tmp_path):
         assert worst < 1e-3, (code, name, worst)  # measured: at most ~1e-5 (rtol 1e-6)
         compared += 1
     assert compared == len(eb.library_codes())
+
+
+#: MAS011RT's undamped 1e7 N/m stop contact rings: the tier's adaptive solvers differ by ~5 %
+#: on it (test_every_block.AGREEMENT); compiled vs Python measured 6.0e-3 (long_print, v1)
+TIER_AGREEMENT = {"MAS011RT": 3e-2}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1800)
+def test_the_whole_every_block_tier_runs_on_the_compiled_backend(tmp_path):
+    """Every block under every scenario of the every-block tier (free ends, steps at 0, between
+    samples, at t_end, a print interval longer than the run, a late start) on the compiled
+    backend: each case runs as it does on the Python backend, passes the tier's trace checks
+    (first and last sample, the print grid, the event sample, finite values) and agrees with
+    the Python backend's trace: measured at most 1.7e-4 of a variable's range (LAG2,
+    step_between) but MAS011RT's 6.0e-3.  Slow: one numba compilation per case (342 cases,
+    420-620 s on this machine with a cold cache, loaded); the default run covers the step at 0
+    above."""
+    import every_block as eb
+    from test_every_block import _check_trace
+
+    bad, diffs, cases = [], [], 0
+    for code in eb.library_codes():
+        for scenario in eb.SCENARIOS:
+            base = tmp_path / code / scenario.name
+            cc = eb.run_case(code, scenario, "lsoda", base / "cc", backend="compiled")
+            py = eb.run_case(code, scenario, "lsoda", base / "py", backend="python")
+            cases += 1
+            where = f"{code} ({scenario.name})"
+            if cc.status != py.status:
+                bad.append(f"{where}: {cc.status} compiled, {py.status} on Python: {cc.message}")
+                continue
+            if cc.status != "ran":
+                ids = list(yaml.safe_load(cc.path.read_text())["blocks"])
+                bad += [f"{where}: {m}" for m in eb.located_problems(cc, cc.path.name, ids)]
+                continue
+            assert cc.trace.stats["backend"] == "compiled", where
+            bad += [f"{where}: {m}" for m in _check_trace(cc, scenario)]
+            if not np.array_equal(cc.trace.t, py.trace.t):
+                bad.append(f"{where}: sample times differ from the Python backend's")
+                continue
+            e, name = _scaled_difference(py.trace, cc.trace)
+            diffs.append((e, f"{where} {name}"))
+            if e > TIER_AGREEMENT.get(code, 1e-3):  # measured 1.7e-4 but MAS011RT
+                bad.append(f"{where}: {name} differs from the Python backend's by {e:.3g}")
+    print(f"{cases} cases; largest differences to the Python backend:", sorted(diffs)[-4:])
+    assert cases == len(eb.library_codes()) * len(eb.SCENARIOS)
+    assert not bad, "\n".join(bad[:20])
 
 
 def _random_states(model, n: int, seed: int = 1):
