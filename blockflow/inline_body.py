@@ -12,6 +12,8 @@ writes a block function's statements into the generated function instead of call
   ``h, a, q, f = land(...)``) is inlined the same way, recursively;
 * an ``if`` whose test is a constant once the parameters are literals keeps only the branch taken
   (``area_model == 0.0``, ``flow_force != 0.0``), and assignments nothing reads are dropped;
+* a ``math`` function (or ``abs``/``min``/``max``/``int``/``float``) of literals is its value,
+  computed once (``sqrt(2.0 / rho)``; fig11's rhs: 2.17 -> 2.00 us per call, 8 % less);
 * early returns become ``if``/``else`` (``if x < 0.0: return a`` followed by the rest), so every
   ``return`` is the last statement on its path and writes the caller's targets.
 
@@ -19,8 +21,8 @@ The operations that remain are the function's own, in its order, on the same val
 bit-identical to calling it (``tests/test_inline_body.py`` checks every shipped diagram and
 every block at each value of its choice parameters).  A function that does anything else
 (loops, raises, subscripts assigned, closures, keyword calls of helpers) is called as before.
-The rewriting of expressions, the folding of constant tests and the dropping of unread
-assignments are ``inline_fold.py``'s.
+The rewriting of expressions, the folding of constant calls and tests and the dropping of
+unread assignments are ``inline_fold.py``'s.
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
 """Substitution, constant folding and dead-assignment pruning for ``inline_body.py``.
 
 An inlined body's expressions are rewritten into the caller's names and the run's constants
-(``Substitute``); tests whose operands are then literals fold to their value (``fold``: only
-comparisons, ``not``, ``and``/``or`` and ``x if c else y``, never arithmetic, so no result
-changes); assignments nothing reads afterwards are dropped (``prune``: the block functions and
-their helpers are pure).
+(``Substitute``); a pure function of literals (``math.sqrt(2.0 / rho)``, ``int(signs)``, an item
+of a module's tuple of numbers) becomes its value, computed by the same function on the same
+floats; tests whose operands are then literals fold to their value (``fold``: comparisons,
+``not``, ``and``/``or`` and ``x if c else y``).  Arithmetic is never rewritten (Python's
+compiler folds literal arithmetic itself), so no result changes.  Assignments nothing reads
+afterwards are dropped (``prune``: the block functions and their helpers are pure).
 """
 
 from __future__ import annotations
@@ -113,6 +115,86 @@ class Substitute(ast.NodeTransformer):
             if literal is not None:  # a field of a parameter group: the run's constant
                 return literal
         return self.generic_visit(node)
+
+    def visit_Call(self, node: ast.Call) -> ast.expr:
+        """A pure function (``math``'s, ``abs``, ``min``, ``max``, ``int``, ``float``) of
+        literals: its value, computed now by the same function on the same floats
+        (``sqrt(2.0 / rho)`` once per run instead of once per call).  One that raises stays a
+        call, to raise when it runs."""
+        self.generic_visit(node)
+        fn = self._global_value(node.func)
+        if node.keywords or not _pure(fn):
+            return node
+        values = [literal_value(a) for a in node.args]
+        if any(v is NOVALUE for v in values):
+            return node
+        try:
+            result = fn(*values)
+        except (ValueError, ArithmeticError, TypeError):
+            return node
+        literal = constant(result)
+        return node if literal is None else literal
+
+    def visit_Subscript(self, node: ast.Subscript) -> ast.expr:
+        """An item of a module's tuple of numbers at a literal index (``SIGNS[2]``)."""
+        self.generic_visit(node)
+        seq = self._global_value(node.value)
+        index = literal_value(node.slice)
+        if (
+            isinstance(node.ctx, ast.Load)
+            and isinstance(seq, tuple)
+            and type(index) is int
+            and -len(seq) <= index < len(seq)
+        ):
+            literal = _literal_tuple(seq[index])
+            if literal is not None:
+                return literal
+        return node
+
+    def _global_value(self, node: ast.expr) -> Any:
+        """What a name written by ``visit_Name``/``visit_Attribute`` holds (a global of the
+        generated module: no local may shadow one), else ``NOVALUE``."""
+        if isinstance(node, ast.Name):
+            return self.gen.namespace.get(node.id, NOVALUE)
+        return NOVALUE
+
+
+_PURE_BUILTINS = (abs, min, max, int, float)
+_ARITHMETIC = (ast.Constant, ast.UnaryOp, ast.BinOp, ast.unaryop, ast.operator)
+
+
+def _pure(fn: Any) -> bool:
+    if any(fn is b for b in _PURE_BUILTINS):
+        return True
+    return isinstance(fn, types.BuiltinFunctionType) and getattr(fn, "__module__", "") == "math"
+
+
+def literal_value(node: ast.expr) -> Any:
+    """The value of arithmetic on number literals (``2.0 / 850.0``, ``-1.5``), evaluated as
+    Python evaluates it (which folds such constants when it compiles the code anyway), else
+    ``NOVALUE``."""
+    for n in ast.walk(node):
+        if not isinstance(n, _ARITHMETIC):
+            return NOVALUE
+        if isinstance(n, ast.Constant) and type(n.value) not in (int, float):
+            return NOVALUE
+    try:
+        code = compile(
+            ast.fix_missing_locations(ast.Expression(copy.deepcopy(node))), "<c>", "eval"
+        )
+        return eval(code, {"__builtins__": {}})  # noqa: S307 - number literals and operators only
+    except (ArithmeticError, ValueError, TypeError):
+        return NOVALUE
+
+
+def _literal_tuple(value: Any) -> ast.expr | None:
+    """A literal for a number or a (nested) tuple of numbers, else None."""
+    if isinstance(value, tuple):
+        items = [_literal_tuple(v) for v in value]
+        if any(i is None for i in items):
+            return None
+        return ast.Tuple(items, ast.Load())  # type: ignore[arg-type]
+    return constant(value)
 
 
 _COMPARE = {

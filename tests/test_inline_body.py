@@ -6,6 +6,7 @@ floats, bit for bit, on every branch; the parameter tests a run's constants deci
 from __future__ import annotations
 
 import ast
+import math
 import re
 from pathlib import Path
 
@@ -77,6 +78,32 @@ def test_constant_parameter_tests_keep_only_the_branch_taken():
     assert "tanh" in text and q1 == orifice_flow(*values)
 
 
+def constant_calls(x):
+    """Pure calls of literals (``math``'s, ``abs``, an item of a tuple of numbers) beside
+    calls of a variable."""
+    return (x * math.sqrt(2.0 / 850.0) + SIGNS[int(2.0)][1] * math.log(x) + abs(-2.5),)
+
+
+def raising_call(x):
+    return (x + math.sqrt(-1.0),)
+
+
+SIGNS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0))
+
+
+def test_pure_calls_of_literals_are_computed_once_and_give_the_called_values():
+    for x in (0.3, 2.0, 1e5):
+        (got,), text = run_inlined(constant_calls, [Arg("x")], 1, {"x": x})
+        assert got == constant_calls(x)[0]  # bit for bit
+        assert repr(math.sqrt(2.0 / 850.0)) in text and "2.5" in text and "SIGNS" not in text
+        assert "sqrt(" not in text and "abs(" not in text and "log(x)" in text
+    # a call that raises is kept: it raises when it runs, as the function does
+    stmts = BodyInliner({}, {"x"}).block_call(raising_call, [Arg("x")], [(0, "out0")], "b")
+    assert "sqrt(-1.0)" in "\n".join(source_lines(stmts))
+    with pytest.raises(ValueError, match="math domain error"):
+        run_inlined(raising_call, [Arg("x")], 1, {"x": 1.0})
+
+
 def test_functions_the_inliner_cannot_write_out_are_called():
     def with_loop(x):
         s = 0.0
@@ -107,6 +134,8 @@ def test_fig11_rhs_has_no_block_calls_and_no_constant_tests():
     rhs = next(f for f in model.source.split("\n\n") if f.startswith("def rhs("))
     assert not re.search(r"\b(outputs|derivatives)_\w+\(", rhs)
     assert "laminar_annulus(" not in rhs and "flow_force" not in rhs
+    # the constant calls are literals: sqrt(2 / rho), sin(0) of the level piston, JUN3M's signs
+    assert "sqrt(2.0 / 850.0)" not in rhs and "sin(" not in rhs and "SIGNS" not in rhs
     for node in ast.walk(ast.parse(rhs)):
         if isinstance(node, ast.If | ast.IfExp):
             assert not isinstance(node.test, ast.Constant), ast.unparse(node.test)
