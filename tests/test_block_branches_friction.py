@@ -377,13 +377,15 @@ def test_elastic_upper_stop_rests_at_a_small_force_over_stiffness():
     assert tr.final("mass.Fstop") == pytest.approx(-0.5, rel=2e-8)  # measured 2.0e-9
 
 
-def _mass_args(**over):
-    """MAS005's parameters at their defaults (1 kg, event friction), in declaration order."""
-    from blockflow.libraries.mechanical import _friction_mass as fm
+def _mass(**over):
+    """MAS005's parameter group at its defaults (1 kg, event friction, no stops), as the block's
+    functions receive it."""
+    from blockflow.libraries.mechanical.MAS005 import FrictionMass
 
-    values = {p.name: p.default for p in fm.params(m=1.0, xmin=-1.0, xmax=1.0)}
+    (group,) = (g for g in FrictionMass.declared_params() if getattr(g, "params", None))
+    values = {p.name: p.default for p in group.params}
     values.update(friction=0.0, stops=0.0, **over)  # choice indices: events, none
-    return [float(values[p.name]) for p in fm.params(m=1.0, xmin=-1.0, xmax=1.0)]
+    return FrictionMass.group_type("mass")(*(float(values[p.name]) for p in group.params))
 
 
 @pytest.mark.parametrize(("kind", "phase", "sign"), [(0, 1.0, 1.0), (1, 2.0, -1.0)])
@@ -394,18 +396,19 @@ def test_a_halt_sticks_where_the_located_force_reads_a_little_above_fs(kind, pha
     It sticks, holding Fhold = |Fa|: breakaway's |Fa| - Fhold is exactly 0 there (not past zero,
     so it does not fire at once) and rises past zero as soon as the force grows."""
     from blockflow.libraries.mechanical import _friction_mass as fm
+    from blockflow.libraries.mechanical.MAS005 import FrictionMass as M
 
-    p = _mass_args(Fc=200.0, Fs=200.0)
+    mass = _mass(Fc=200.0, Fs=200.0)
     fa = sign * (200.0 + 7.7e-6)
-    new = fm.at_event(0.0, kind, 0.0, fa, 0.0, 0.3, phase, 200.0, *p)
+    new = M.at_event(0.0, kind, 0.0, fa, 0.0, 0.3, phase, 200.0, mass)
     assert new[:3] == (0.0, 0.3, fm.STUCK) and new[3] == abs(fa)
-    g = fm.zero_crossings(0.0, 0.0, fa, 0.0, 0.3, fm.STUCK, new[3], *p)
+    g = M.zero_crossings(0.0, 0.0, fa, 0.0, 0.3, fm.STUCK, new[3], mass)
     assert g[2] == 0.0
-    g = fm.zero_crossings(0.0, 0.0, fa + sign * 1e-3, 0.0, 0.3, fm.STUCK, new[3], *p)
+    g = M.zero_crossings(0.0, 0.0, fa + sign * 1e-3, 0.0, 0.3, fm.STUCK, new[3], mass)
     assert g[2] == pytest.approx(1e-3, rel=1e-9)
     # a genuine reversal: the force beats Fs against the motion it halted from
-    back = fm.at_event(0.0, kind, 0.0, -sign * 250.0, 0.0, 0.3, phase, 200.0, *p)
+    back = M.at_event(0.0, kind, 0.0, -sign * 250.0, 0.0, 0.3, phase, 200.0, mass)
     assert back == (0.0, 0.3, fm.SLIDE_NEG if sign > 0 else fm.SLIDE_POS, 200.0)
     # below Fs it sticks holding Fs, as before
-    held = fm.at_event(0.0, kind, 0.0, sign * 150.0, 0.0, 0.3, phase, 200.0, *p)
+    held = M.at_event(0.0, kind, 0.0, sign * 150.0, 0.0, 0.3, phase, 200.0, mass)
     assert held == (0.0, 0.3, fm.STUCK, 200.0)
