@@ -302,9 +302,9 @@ def test_a_second_process_loads_the_compiled_model_from_the_cache(tmp_path):
         m = blockflow.compile_diagram(d)
         import numba  # its own import is not the cache's cost
         from blockflow.compiled.backend import prepare
-        t0 = time.perf_counter()
+        t0 = time.process_time()  # CPU: a loaded machine stretches the wall time 2-10x
         prepare(m)
-        print(time.perf_counter() - t0)
+        print(time.process_time() - t0)
         """
     )
     env = {**os.environ, "BLOCKFLOW_CACHE_DIR": str(tmp_path / "cache")}
@@ -318,8 +318,8 @@ def test_a_second_process_loads_the_compiled_model_from_the_cache(tmp_path):
         assert out.returncode == 0, out.stderr
         runs.append((float(out.stdout.strip().splitlines()[-1]), time.perf_counter() - t0))
     cold, warm = runs[0][0], runs[1][0]
-    # measured (numba's import excluded): cold 3-12 s (numba compiles the model), warm
-    # 0.1-0.25 s (the four functions loaded from the cache; 2 cores shared with other jobs)
+    # measured (numba's import excluded, CPU time of the child): cold 3-12 s (numba compiles
+    # the model), warm 0.1-0.25 s (the four functions loaded from the cache)
     assert warm < 0.25 * cold, runs
     assert warm < 1.0, runs
     assert list((tmp_path / "cache" / "models").glob("m_*.py")), "the module is in the cache"
