@@ -450,6 +450,9 @@ def build_parser() -> argparse.ArgumentParser:
         "(not a name the sweep varies); repeatable",
     )
     w.add_argument("--sweep-file", help="YAML file with a sweep: section (default: the diagram's)")
+    from .fit_cli import SET_FILE_HELP  # (imported with this module: _register_fit)
+
+    w.add_argument("--set-file", metavar="FILE.yaml", help=SET_FILE_HELP + " (every run)")
     w.add_argument(
         "--backend",
         metavar="auto|python|compiled",

@@ -24,7 +24,6 @@ from .cli import (
     _with_backend,
     escape,
     input_files,
-    parse_sets,
     say,
 )
 from .errors import BlockflowError
@@ -32,12 +31,22 @@ from .errors import BlockflowError
 EXECUTORS = ("processes", "dask")
 
 
-def _with_sets(specs: list[Any], sets: dict[str, str]) -> list[Any]:
-    """``sweep --set``: the overrides added to every run; a name the sweep varies is refused."""
+def _with_sets(
+    specs: list[Any], sets: dict[str, str], origins: dict[str, Any] | None = None
+) -> list[Any]:
+    """``sweep --set`` and ``--set-file``: the overrides added to every run; a name the sweep
+    varies is refused.  ``origins``: where a value file wrote each of its values (its problems
+    are reported there)."""
+    origins = origins or {}
     for name in sets:
         if any(name in s.overrides for s in specs):
-            raise BlockflowError(f"--set {name}: the sweep varies it; remove one of the two")
-    return [replace(s, overrides={**sets, **s.overrides}) for s in specs] if sets else specs
+            where = f"{origins[name]}: --set-file" if name in origins else "--set"
+            raise BlockflowError(f"{where} {name}: the sweep varies it; remove one of the two")
+    if not sets:
+        return specs
+    return [
+        replace(s, overrides={**sets, **s.overrides}, where={**origins, **s.where}) for s in specs
+    ]
 
 
 def _executor(a: argparse.Namespace) -> str:
@@ -151,7 +160,10 @@ def cli_sweep(a: argparse.Namespace) -> int:
     # a separate sweep file: its sweep: and metrics: sections (other keys are refused)
     node, extra = sweep_file(source) if a.sweep_file else (load_file(source).get("sweep"), None)
     specs = sweep_specs(node, source, max_runs=max_runs if max_runs else 2**63)
-    specs = _with_sets(specs, _with_backend(parse_sets(a.set), a.backend))
+    from .fit_cli import merged_sets
+
+    sets, origins = merged_sets(a)  # --set-file, then --set (which wins)
+    specs = _with_sets(specs, _with_backend(sets, a.backend), origins)
     sampled = bool(specs[0].si)
     stats = sampled if a.stats is None else a.stats
     parquet = (sampled and _has_pyarrow()) if a.parquet is None else a.parquet
@@ -159,14 +171,15 @@ def cli_sweep(a: argparse.Namespace) -> int:
     check_sweep_values(diagram, specs, {})  # every bad value of every run, at its line
     # the files the runs read (sets override globals, not file names: the first set tells)
     inputs = [Path(source), *input_files(load_diagram(diagram, specs[0].overrides))]
+    read = inputs + ([Path(a.set_file)] if a.set_file else [])  # never an output either
     outputs = [] if a.no_traces else [out_dir / f for f in files]
     outputs += [out_dir / "summary.csv"]
     outputs += [out_dir / "summary.parquet"] if parquet else []
     outputs += [out_dir / "summary_stats.csv"] if stats else []
     for path in outputs:
-        same_as(path, inputs, "--out")
+        same_as(path, read, "--out")
     if rrd is not None:
-        same_as(rrd, inputs, "--rrd")
+        same_as(rrd, read, "--rrd")
     # each run's metrics, windows resolved from its globals; of a sampled design (every run
     # its own values) the extremes here, and every run's in its task
     checked = representatives(specs) if sampled else range(len(specs))
