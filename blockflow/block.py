@@ -260,7 +260,7 @@ class Block:
     @classmethod
     def rule_tree(cls, output: str) -> Any:
         """The parsed unit rule of a signal output (checked when the class was defined)."""
-        from .signal_units import parse_rule
+        from .units import parse_rule
 
         cache = cls.__dict__.get("_rule_trees")
         if cache is None:
@@ -394,7 +394,7 @@ def _contract_problems(cls: type[Block]) -> Sequence[str]:
             )
             continue
         try:
-            from .signal_units import parse_rule
+            from .units import parse_rule
 
             parse_rule(rule, _rule_names(cls))
         except Exception as exc:  # noqa: BLE001 - any fault of the rule text is reported

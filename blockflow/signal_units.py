@@ -39,35 +39,6 @@ def _ureg() -> pint.UnitRegistry:
 
 
 # ---- rule expressions ------------------------------------------------------------------------
-def parse_rule(rule: str, names: set[str]) -> ast.expr:
-    """Check a unit rule when a block class is defined: names, ``* / **`` and ``same(...)``."""
-    tree = ast.parse(rule, mode="eval").body
-
-    def check(node: ast.AST) -> None:
-        if isinstance(node, ast.Name):
-            if node.id not in names:
-                _ureg().Unit(node.id)  # raises for an unknown name
-        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
-            check(node.left)
-            check(node.right)
-        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
-            check(node.left)
-            if not (isinstance(node.right, ast.Constant) and isinstance(node.right.value, int)):
-                raise ValueError("an exponent in a unit rule is an integer")
-        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-            if node.func.id != "same" or not node.args or node.keywords:
-                raise ValueError("the only function of a unit rule is same(a, b, ...)")
-            for a in node.args:
-                check(a)
-        elif isinstance(node, ast.Constant) and node.value == 1:
-            pass
-        else:
-            raise ValueError(f"not allowed in a unit rule: {ast.unparse(node)!r}")
-
-    check(tree)
-    return tree
-
-
 class Mismatch(Exception):
     """Arguments of ``same(...)`` with different dimensions."""
 

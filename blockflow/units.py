@@ -7,20 +7,43 @@ expressions; a global shadows a unit of the same name inside expressions.
 
 from __future__ import annotations
 
+import ast
 import functools
+import hashlib
+import importlib
 import math
 import numbers
 import os
 import re
+import tempfile
 import tokenize
 from pathlib import Path
-from typing import Any
-
-import pint
-from pint import pint_eval
+from typing import TYPE_CHECKING, Any
 
 from .errors import suggest
 from .unit_text import pretty
+
+if TYPE_CHECKING:
+    import pint
+    from pint import pint_eval
+else:
+
+    class _LazyModule:
+        """A module imported on its first attribute access (pint costs ~0.3 s to import, and a
+        warm compiled run needs none of it: the block library's declarations are checked
+        against the units already known, :func:`check_unit`); the global then names the
+        module itself."""
+
+        def __init__(self, global_name: str, module: str) -> None:
+            self._global, self._module = global_name, module
+
+        def __getattr__(self, attr: str) -> Any:
+            module = importlib.import_module(self._module)
+            globals()[self._global] = module
+            return getattr(module, attr)
+
+    pint = _LazyModule("pint", "pint")
+    pint_eval = _LazyModule("pint_eval", "pint.pint_eval")
 
 _SIGNAL_UNITS = ("", "1", "-")
 #: a parameter declared in unit "1" is a pure number: a unit with a dimension is refused
@@ -39,11 +62,29 @@ def cache_folder() -> Path | None:
     try:
         base = os.environ.get("XDG_CACHE_HOME", "")
         root = Path(base) if os.path.isabs(base) else Path.home() / ".cache"
-        folder = root / "blockflow" / f"pint-{pint.__version__}"
+        folder = root / "blockflow" / f"pint-{pint_version()}"
         folder.mkdir(parents=True, exist_ok=True)
         return folder if os.access(folder, os.W_OK | os.X_OK) else None
     except (OSError, RuntimeError, ValueError):  # RuntimeError: no home folder
         return None
+
+
+@functools.cache
+def pint_version() -> str:
+    """pint's installed version, without importing pint: the name of its ``.dist-info`` folder
+    beside the package (``pint-0.25.3.dist-info``), else pint's own ``__version__``."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("pint")
+    if spec is not None and spec.origin:
+        site = Path(spec.origin).parent.parent
+        try:
+            found = sorted(n for n in os.listdir(site) if re.fullmatch(r"pint-[^-]+\.dist-info", n))
+        except OSError:
+            found = []
+        if len(found) == 1:
+            return found[0][len("pint-") : -len(".dist-info")]
+    return str(importlib.import_module("pint").__version__)
 
 
 @functools.cache
@@ -180,7 +221,11 @@ def _power(left: Any, right: Any) -> Any:
     return float(left) ** exp
 
 
-_BINARY = dict(pint_eval._BINARY_OPERATOR_MAP, **{"**": _power})
+@functools.cache
+def _binary() -> dict[str, Any]:
+    return dict(pint_eval._BINARY_OPERATOR_MAP, **{"**": _power})
+
+
 _OPERATORS = frozenset({"+", "-", "*", "/", "**", "(", ")"})
 _END = (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT, tokenize.DEDENT)
 #: what "did you mean" offers for a misspelt unit
@@ -384,7 +429,7 @@ def _parse(ureg: pint.UnitRegistry, text: str, values: dict[str, pint.Quantity])
         raise UnitProblem("empty value", "a number or 'value unit'", repr(text))
     end = stream[-1].end
     stream.append(tokenize.TokenInfo(tokenize.ENDMARKER, "", end, end, ""))
-    return pint_eval.build_eval_tree(iter(stream)).evaluate(token, bin_op=_BINARY)
+    return pint_eval.build_eval_tree(iter(stream)).evaluate(token, bin_op=_binary())
 
 
 def _real(q: pint.Quantity, text: Any) -> pint.Quantity:
@@ -487,7 +532,79 @@ def parse_si(text: Any, unit: str, values: dict[str, pint.Quantity] | None = Non
 
 
 def check_unit(unit: str) -> None:
-    """Raise ValueError when ``unit`` is not a unit pint knows (used by block declarations)."""
-    if is_signal_unit(unit):
+    """Raise ValueError when ``unit`` is not a unit pint knows (used by block declarations).
+
+    A unit pint accepted once is remembered on disk (:func:`_known_units`), so importing the
+    block library does not import pint; an unknown unit always goes to pint, which raises."""
+    if is_signal_unit(unit) or unit in _known_units():
         return
     registry().Unit(unit)
+    _remember_unit(unit)
+
+
+@functools.cache
+def _known_units_file() -> Path | None:
+    """The file of units pint has accepted, for this pint and these definitions (this module's
+    source: it defines ``lpm`` and ``cc``): a new pint or a changed module gives a new file."""
+    folder = cache_folder()
+    if folder is None:
+        return None
+    stamp = hashlib.sha256(Path(__file__).read_bytes() + pint_version().encode()).hexdigest()
+    return folder / f"known-units-{stamp[:16]}.txt"
+
+
+@functools.cache
+def _known_units() -> set[str]:
+    path = _known_units_file()
+    try:
+        return set(path.read_text(encoding="utf-8").split("\n")) - {""} if path else set()
+    except (OSError, UnicodeDecodeError):
+        return set()
+
+
+def _remember_unit(unit: str) -> None:
+    """Add ``unit`` to the file (written to a temporary name and renamed: another process
+    reads the old file or the new one, never half of one)."""
+    known = _known_units()
+    known.add(unit)
+    path = _known_units_file()
+    if path is None or "\n" in unit or len(unit) > MAX_EXPRESSION_CHARS:
+        return
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".known-units-", suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(sorted(known)) + "\n")
+        os.replace(tmp, path)
+    except OSError:  # a read-only cache: pint is asked again next time
+        pass
+
+
+def parse_rule(rule: str, names: set[str]) -> ast.expr:
+    """Check a unit rule when a block class is defined: names, ``* / **`` and ``same(...)``
+    (here, not in ``signal_units``, which loads the diagram's modules: defining a block class
+    imports this module only; its units are checked by :func:`check_unit`)."""
+    tree = ast.parse(rule, mode="eval").body
+
+    def check(node: ast.AST) -> None:
+        if isinstance(node, ast.Name):
+            if node.id not in names:
+                check_unit(node.id)  # raises for an unknown name
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult | ast.Div):
+            check(node.left)
+            check(node.right)
+        elif isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow):
+            check(node.left)
+            if not (isinstance(node.right, ast.Constant) and isinstance(node.right.value, int)):
+                raise ValueError("an exponent in a unit rule is an integer")
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            if node.func.id != "same" or not node.args or node.keywords:
+                raise ValueError("the only function of a unit rule is same(a, b, ...)")
+            for a in node.args:
+                check(a)
+        elif isinstance(node, ast.Constant) and node.value == 1:
+            pass
+        else:
+            raise ValueError(f"not allowed in a unit rule: {ast.unparse(node)!r}")
+
+    check(tree)
+    return tree

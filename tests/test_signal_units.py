@@ -12,7 +12,8 @@ import blockflow
 from blockflow.diagram import diagram_from_text, load_diagram
 from blockflow.errors import DiagramError
 from blockflow.registry import registry
-from blockflow.signal_units import FREE, evaluate, parse_rule
+from blockflow.signal_units import FREE, evaluate
+from blockflow.units import parse_rule
 from blockflow.units import registry as units
 
 ROOT = Path(__file__).resolve().parents[1]
