@@ -203,16 +203,18 @@ def _max(value: str, option: str) -> float | None:
 # ---- commands ------------------------------------------------------------------------------
 @command("run")
 def _run(a: argparse.Namespace) -> int:
-    from . import compile_diagram, load_diagram, simulate
-    from .trace import TRACE_SUFFIXES, check_output, check_trace_size, same_as
-    from .unit_text import pretty
+    from .trace import TRACE_SUFFIXES, check_output
 
     # everything that can be checked without the diagram, in milliseconds
     max_values = _max(a.max_values, "--max-values")
     out = check_output(a.output, TRACE_SUFFIXES, option="-o")
     rrd = check_output(a.rrd, (".rrd",), option="--rrd")
     sets = _with_backend(parse_sets(a.set), a.backend)
+    if rrd is None and not a.spawn and _planned_run(a, sets, max_values, out):
+        return 0
+    from . import compile_diagram, load_diagram, simulate
     from .errors import Location
+    from .trace import check_trace_size, same_as
 
     origins = {"experiment.backend": Location("--backend")} if a.backend else None
     d = load_diagram(_diagram_file(a.diagram), sets, origins)
@@ -236,12 +238,62 @@ def _run(a: argparse.Namespace) -> int:
     trace = simulate(model)
     wall = time.perf_counter() - t0
     _check_show(a.show, trace.names)  # the estimate above should agree; be sure
+    if rrd is None and not a.spawn:  # the next run with these inputs starts from its plan
+        from . import plan
+
+        plan.save(a.diagram, sets, model, names, metrics, inputs, trace)
+    _report(a, d.name, d.experiment.solver, trace, wall, metrics, out)
+    if rrd is not None or a.spawn:
+        from .rerun_export import export_run
+
+        export_run(trace, d, rrd=rrd or spawn_rrd, spawn=a.spawn)
+    return 0
+
+
+def _planned_run(
+    a: argparse.Namespace, sets: dict[str, str], max_values: float | None, out: Path | None
+) -> bool:
+    """``run`` from the run plan of a previous run with the same inputs (``blockflow.plan``):
+    True when it ran; False (nothing written, nothing printed) when there is no plan, or it does
+    not fit these options, or its compiled run did not end well: the full path then loads the
+    diagram and reports anything wrong, located."""
+    from . import plan as plans
+
+    plan = plans.find(a.diagram, sets)
+    if plan is None or (max_values is not None and plan.trace_values > max_values):
+        return False
+    if any(n != "all" and n not in plan.names for n in a.show or ()):
+        return False  # the full path names the variable and suggests one
+    if out is not None:
+        from .trace import same_as
+
+        same_as(out, [Path(a.diagram), *(Path(p) for p, _ in plan.inputs)], "-o")
+    t0 = time.perf_counter()
+    trace = plan.simulate()
+    if trace is None:
+        return False
+    _report(a, plan.name, plan.solver, trace, time.perf_counter() - t0, plan.metrics, out)
+    return True
+
+
+def _report(
+    a: argparse.Namespace,
+    name: str,
+    solver: str,
+    trace: Any,
+    wall: float,
+    metrics: list[Any],
+    out: Path | None,
+) -> None:
+    """What ``run`` prints (and writes with ``-o``) of a finished run."""
+    from .unit_text import pretty
+
     if out is not None:
         trace.save(out, wall_time=a.wall_time)
     s = trace.stats
     say(
-        f"{escape(d.name)}: t = {trace.t[0]:g} .. {trace.t[-1]:g} s, {len(trace.t)} samples, "
-        f"solver {s.get('method', d.experiment.solver)} ({s.get('backend', 'python')} backend)"
+        f"{escape(name)}: t = {trace.t[0]:g} .. {trace.t[-1]:g} s, {len(trace.t)} samples, "
+        f"solver {s.get('method', solver)} ({s.get('backend', 'python')} backend)"
     )
     say(
         f"  steps {s['steps']}, rhs evaluations {s['rhs_evaluations']}, "
@@ -265,11 +317,6 @@ def _run(a: argparse.Namespace) -> int:
             say(f"  {escape(m.name)} = {v:.6g}{unit}  ({escape(m.describe())})")
     if out is not None:
         say(f"wrote {escape(str(a.output))}")
-    if rrd is not None or a.spawn:
-        from .rerun_export import export_run
-
-        export_run(trace, d, rrd=rrd or spawn_rrd, spawn=a.spawn)
-    return 0
 
 
 @command("check")

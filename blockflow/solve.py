@@ -12,21 +12,17 @@ from __future__ import annotations
 import math
 import time as _time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import BlockflowError, SimulationError
-from .experiment import Experiment
-from .integrators import (
-    TINY_SEGMENT_ULPS,
-    crossed,
-    fixed_step,
-    ivp_segment,
-    odeint_segment,
-    tiny_segment,
-)
-from .model import Model
 from .trace import Trace
+
+if TYPE_CHECKING:  # a compiled run needs neither scipy's integrators nor the diagram's modules
+    from .experiment import Experiment
+    from .flat import FlatModel
+    from .model import Model
 
 #: a print grid of more samples than this is refused before the run (memory)
 MAX_SAMPLES = 100_000_000  # as diagram.py's check of the file
@@ -211,7 +207,7 @@ def _simulate(model: Model, exp: Experiment) -> Trace:
         if fired and tb == exp.t_end:
             rec.resample_last(tb, y)
     stats.wall_time = _time.perf_counter() - wall0
-    return _trace(model, exp, rec, stats)
+    return _trace(model.flat, exp, rec, stats)
 
 
 def start_state(
@@ -256,6 +252,8 @@ def _events_across_jump(model: Model, t: float, g_before: np.ndarray, y: np.ndar
     """State events a time event triggers (a force step releasing a mass held at a stop): a
     zero-crossing function whose sign changed across the jump, in its direction, fires now;
     the integrator restarting after the jump would never see that crossing."""
+    from .integrators import crossed
+
     g_after = np.asarray(model.zero_crossings(t, y))
     for j, (bid, local, direction) in enumerate(model.event_owners):
         if crossed(g_before[j], g_after[j], direction):
@@ -294,6 +292,14 @@ def _segment(
     if model.n_states == 0:
         rec.add(seg, np.zeros((len(seg), 0)))
         return y
+    from .integrators import (
+        TINY_SEGMENT_ULPS,
+        fixed_step,
+        ivp_segment,
+        odeint_segment,
+        tiny_segment,
+    )
+
     if exp.solver in ("euler", "rk4"):
         return fixed_step(model, exp, ta, tb, y, seg, rec, stats)
     if tb - ta <= TINY_SEGMENT_ULPS * np.spacing(max(abs(ta), abs(tb), 1.0)):
@@ -303,11 +309,12 @@ def _segment(
     return ivp_segment(model, exp, ta, tb, y, seg, atol, rec, stats)
 
 
-def _trace(model: Model, exp: Experiment, rec: Recorder, stats: Stats) -> Trace:
-    f = model.flat
+def _trace(f: FlatModel, exp: Experiment, rec: Recorder, stats: Stats) -> Trace:
+    """The Trace of a run from its recorded samples: needs the flat model only (a run plan's
+    compiled run has no Model: ``blockflow.plan``)."""
     t = np.concatenate(rec.t) if rec.t else np.zeros(0)
-    ys = np.concatenate(rec.y) if rec.y else np.zeros((0, model.n_states))
-    vs = np.concatenate(rec.v) if rec.v else np.zeros((0, len(model.record_vars)))
+    ys = np.concatenate(rec.y) if rec.y else np.zeros((0, f.n_states))
+    vs = np.concatenate(rec.v) if rec.v else np.zeros((0, len(f.record_vars)))
     values, units = {}, {}
     for col in f.trace_columns:
         if col.kind == "state":

@@ -158,62 +158,123 @@ class _Redo(Exception):
     """A compiled run to repeat on the Python backend (which locates the failure)."""
 
 
-def _simulate_compiled(model: Any, exp: Any) -> Any:
-    from .. import solve
-    from . import rosenbrock
+@dataclass
+class CompiledRun:
+    """What the compiled integrator takes for one run besides the model's functions, as plain
+    data: the start state (time events at the start and the blocks' ``initialize`` applied),
+    the data vector (modes, parameters, the time-event table), tolerances, the print grid and
+    the Jacobian's structure.  ``compiled_run`` computes it from a Model; a run plan
+    (``blockflow.plan``) keeps it, so that the next process with the same inputs starts here."""
 
-    compiled = prepare(model)
-    code, fns = compiled.code, compiled.module
+    t_start: float
+    t_end: float
+    y0: np.ndarray
+    data: np.ndarray
+    n_rec: int
+    directions: np.ndarray
+    rtol: float
+    atol: np.ndarray
+    h_max: float
+    te_times: np.ndarray
+    samples: np.ndarray
+    jac_pattern: Any
+    groups: Any
+    n_modes: int  # the model's modes at the head of the data vector
+    segments: int
+
+    def integrate(self, fns: Any) -> tuple[dict, float]:
+        """``rosenbrock.solve``'s result and its wall time."""
+        from . import rosenbrock
+
+        wall0 = time.perf_counter()
+        result = rosenbrock.solve(
+            fns.rhs,
+            fns.rec,
+            fns.zc,
+            fns.evt,
+            self.t_start,
+            self.t_end,
+            self.y0.copy(),
+            modes=self.data.copy(),
+            n_rec=self.n_rec,
+            directions=self.directions,
+            rtol=self.rtol,
+            atol=self.atol,
+            h_max=self.h_max,
+            te_times=self.te_times,
+            samples=self.samples,
+            jac_pattern=self.jac_pattern,
+            groups=self.groups,
+        )
+        return result, time.perf_counter() - wall0
+
+    def trace(self, flat: Any, exp: Any, result: dict, wall: float) -> Any:
+        """The Trace of a run that ended well (``result["status"]`` OK)."""
+        from .. import solve
+
+        counts = result["stats"]
+        stats = solve.Stats(
+            steps=int(counts["steps"]),
+            rhs_evaluations=int(counts["rhs_evaluations"]),
+            jacobians=int(counts["jacobians"]),
+            time_events=int(counts["time_events"]),
+            state_events=int(counts["state_events"]),
+            segments=self.segments,
+            wall_time=wall,
+        )
+        rec = solve.Recorder(flat)
+        rec.t, rec.y, rec.v = [result["t"]], [result["y"]], [result["v"]]
+        trace = solve._trace(flat, exp, rec, stats)
+        trace.stats["backend"], trace.stats["method"] = "compiled", "rodas4"
+        return trace
+
+
+def compiled_run(model: Any, exp: Any, code: ModelCode) -> CompiledRun:
+    """The CompiledRun of ``model`` under ``exp`` (runs the Python start: events at t_start,
+    ``initialize``, the time-event table)."""
+    from .. import solve
+
     t_events = solve._merge_instants(model.time_events, exp)
     y, ev_k = solve.start_state(model, exp, t_events)
     later = t_events[ev_k:]
     samples = solve.sample_times(exp, sorted({te for te, _, _ in later}))
     params = {(b, p): float(model.flat.params[b][p]) for b, p in code.generator.param_keys}
     data = data_vector(code, list(model.modes), params, event_table(model, later, code))
-    atol = solve.atol_vector(model, exp)
     h_max = exp.max_step if math.isfinite(exp.max_step) else exp.t_end - exp.t_start
     pattern, groups = _structure(model)
-    wall0 = time.perf_counter()
-    result = rosenbrock.solve(
-        fns.rhs,
-        fns.rec,
-        fns.zc,
-        fns.evt,
+    return CompiledRun(
         exp.t_start,
         exp.t_end,
         y,
-        modes=data,
-        n_rec=len(model.record_vars),
-        directions=np.array([direction for _, _, direction in code.owners], dtype=np.int64),
-        rtol=exp.rtol,
-        atol=atol,
-        h_max=h_max,
-        te_times=np.array([te for te, _, _ in later], dtype=float),
-        samples=samples,
-        jac_pattern=pattern,
-        groups=groups,
+        data,
+        len(model.record_vars),
+        np.array([direction for _, _, direction in code.owners], dtype=np.int64),
+        exp.rtol,
+        solve.atol_vector(model, exp),
+        h_max,
+        np.array([te for te, _, _ in later], dtype=float),
+        samples,
+        pattern,
+        groups,
+        len(model.modes0),
+        len({te for te, _, _ in later if te < exp.t_end}) + 1,
     )
-    wall = time.perf_counter() - wall0
-    model.modes[:] = list(result["modes"][: len(model.modes0)])
+
+
+def _simulate_compiled(model: Any, exp: Any) -> Any:
+    from . import rosenbrock
+
+    compiled = prepare(model)
+    code, fns = compiled.code, compiled.module
+    run = compiled_run(model, exp, code)
+    model._compiled_run = run  # what a run plan keeps (blockflow.plan)
+    result, wall = run.integrate(fns)
+    model.modes[:] = list(result["modes"][: run.n_modes])
     if result["status"] in (rosenbrock.NON_FINITE, rosenbrock.STEP_TOO_SMALL):
         raise _Redo(f"{result['message']} at t = {float(result['t_fail']):.9g} s")
     if result["status"] != rosenbrock.OK:
         raise _failure(model, code, result)
-    counts = result["stats"]
-    stats = solve.Stats(
-        steps=int(counts["steps"]),
-        rhs_evaluations=int(counts["rhs_evaluations"]),
-        jacobians=int(counts["jacobians"]),
-        time_events=int(counts["time_events"]),
-        state_events=int(counts["state_events"]),
-        segments=len({te for te, _, _ in later if te < exp.t_end}) + 1,
-        wall_time=wall,
-    )
-    rec = solve.Recorder(model)
-    rec.t, rec.y, rec.v = [result["t"]], [result["y"]], [result["v"]]
-    trace = solve._trace(model, exp, rec, stats)
-    trace.stats["backend"], trace.stats["method"] = "compiled", "rodas4"
-    return trace
+    return run.trace(model.flat, exp, result, wall)
 
 
 #: from this many states on, the Jacobian's pattern from the model's structure groups its

@@ -22,11 +22,13 @@ Non-scalar parameters (tables, programs) stay literals of the module, as in ``ch
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..codegen import Generator
 from ..errors import BlockflowError
-from ..graph import Call
+
+if TYPE_CHECKING:  # a model module imports this one: it must not load the diagram's modules
+    from ..graph import Call
 
 VarRef = tuple[str, str]
 
