@@ -426,6 +426,15 @@ def _version() -> str:
         return f"{__version__} (not installed)"
 
 
+class _VersionAction(argparse.Action):
+    """``--version``, its text found only when asked for (importlib.metadata costs ~25 ms at
+    every start otherwise)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any, **kwargs: Any) -> None:
+        sys.stdout.write(f"blockflow {_version()}\n")  # stdout, as argparse's own
+        parser.exit()
+
+
 #: sweep.MAX_SWEEP_RUNS as --help shows it (tests/test_lazy_imports.py checks they agree)
 SWEEP_RUNS_HELP = "1e+05"
 
@@ -442,7 +451,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="simulate, check and inspect AMESim-style diagrams written in YAML",
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks")
-    p.add_argument("--version", action="version", version=f"blockflow {_version()}")
+    p.add_argument("--version", action=_VersionAction, nargs=0, help="show the version and exit")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="simulate a diagram and print a summary")
     r.add_argument("diagram")

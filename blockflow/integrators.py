@@ -18,12 +18,26 @@ import math
 import warnings
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA, RK45, ODEintWarning, Radau, odeint, solve_ivp
 
-from .chain import chain_jacobian
-from .errors import SimulationError
-from .model import Model
-from .sparsity import bandwidths, cached_pattern, density
+from .lazy_numpy import defer
+
+defer()  # before scipy's first import: numpy's f2py, ma and testing are not a run's
+
+from scipy.integrate import (  # noqa: E402
+    BDF,
+    DOP853,
+    LSODA,
+    RK45,
+    ODEintWarning,
+    Radau,
+    odeint,
+    solve_ivp,
+)
+
+from .chain import chain_jacobian  # noqa: E402
+from .errors import SimulationError  # noqa: E402
+from .model import Model  # noqa: E402
+from .sparsity import bandwidths, cached_pattern, density  # noqa: E402
 
 IVP_METHODS = {"bdf": "BDF", "radau": "Radau", "rk45": "RK45", "dop853": "DOP853", "lsoda": "LSODA"}
 MAX_EVENTS_AT_ONE_INSTANT = 100

@@ -43,9 +43,14 @@ def _temporary() -> Path:
 
 def configure_numba_cache() -> Path:
     """Point numba's on-disk cache at ``cache_dir()/numba`` (unless the user set
-    ``NUMBA_CACHE_DIR`` themselves); call before the first ``import numba``."""
+    ``NUMBA_CACHE_DIR`` themselves); call before the first ``import numba``.  Also defers
+    numpy's submodules that numba's import of scipy.linalg would load for nothing
+    (:mod:`blockflow.lazy_numpy`: ~80 ms of every compiled run's start)."""
     import sys
 
+    from ..lazy_numpy import defer
+
+    defer()
     path = cache_dir() / "numba"
     if "NUMBA_CACHE_DIR" not in os.environ:
         os.environ["NUMBA_CACHE_DIR"] = str(path)
