@@ -124,7 +124,7 @@ class Progress:
 
 
 def cli_sweep(a: argparse.Namespace) -> int:
-    from .diagram import load_diagram
+    from . import plan
     from .loader import load_file
     from .sweep import (
         MAX_SWEEP_RUNS,
@@ -137,7 +137,7 @@ def cli_sweep(a: argparse.Namespace) -> int:
         validate_sweep,
         write_summary,
     )
-    from .trace import check_output, same_as
+    from .trace import atomic_output, check_output, same_as
 
     # options first (milliseconds), then the sweep section, then every set: before any run
     max_values = _max(a.max_values, "--max-values")
@@ -168,9 +168,21 @@ def cli_sweep(a: argparse.Namespace) -> int:
     stats = sampled if a.stats is None else a.stats
     parquet = (sampled and _has_pyarrow()) if a.parquet is None else a.parquet
     files = run_files(specs)
-    check_sweep_values(diagram, specs, {})  # every bad value of every run, at its line
-    # the files the runs read (sets override globals, not file names: the first set tells)
-    inputs = [Path(source), *input_files(load_diagram(diagram, specs[0].overrides))]
+    # each run's metrics, windows resolved from its globals; of a sampled design (every run
+    # its own values) the extremes here, and every run's in its task
+    checked = representatives(specs) if sampled else list(range(len(specs)))
+    # what the checks below found for exactly these inputs before (blockflow.plan): a warm
+    # sweep loads no diagram; a sweep that fails its checks is never kept
+    key = plan.check_key(diagram, source, specs, checked, [max_values])
+    known = plan.find_check(key)
+    if known is None:
+        from .diagram import load_diagram
+
+        check_sweep_values(diagram, specs, {})  # every bad value of every run, at its line
+        # the files the runs read (sets override globals, not file names: the first set tells)
+        inputs = [Path(source), *input_files(load_diagram(diagram, specs[0].overrides))]
+    else:
+        inputs = [Path(p) for p, _ in known.inputs]
     read = inputs + ([Path(a.set_file)] if a.set_file else [])  # never an output either
     outputs = [] if a.no_traces else [out_dir / f for f in files]
     outputs += [out_dir / "summary.csv"]
@@ -180,10 +192,11 @@ def cli_sweep(a: argparse.Namespace) -> int:
         same_as(path, read, "--out")
     if rrd is not None:
         same_as(rrd, read, "--rrd")
-    # each run's metrics, windows resolved from its globals; of a sampled design (every run
-    # its own values) the extremes here, and every run's in its task
-    checked = representatives(specs) if sampled else range(len(specs))
-    metrics = validate_sweep(diagram, [specs[k] for k in checked], max_values, extra)
+    if known is None:
+        metrics = validate_sweep(diagram, [specs[k] for k in checked], max_values, extra)
+        plan.save_check(key, metrics, inputs)
+    else:
+        metrics = known.metrics
     dask = None
     if executor == "dask":
         from .sweep_dask import DaskSettings
@@ -200,7 +213,11 @@ def cli_sweep(a: argparse.Namespace) -> int:
     progress = Progress(len(specs))
 
     def on_result(k: int, spec: Any, result: Any) -> None:
-        if not isinstance(result, str) and not a.no_traces:
+        if not isinstance(result, str) and result.npz is not None:
+            with atomic_output(out_dir / files[k]) as tmp:
+                tmp.write_bytes(result.npz)  # compressed by the worker
+            result.npz = None
+        elif not isinstance(result, str) and not a.no_traces:
             result.trace.to_npz(out_dir / files[k], wall_time=a.wall_time)
         progress(spec.label, result if isinstance(result, str) else None)
 
@@ -215,6 +232,8 @@ def cli_sweep(a: argparse.Namespace) -> int:
         send_traces=not a.no_traces,
         keep_traces=rrd is not None,
         dask=dask,
+        npz=rrd is None,  # --rrd draws the traces: they come back as Traces
+        wall_time=a.wall_time,
     )
     summary = write_summary(
         outcome,

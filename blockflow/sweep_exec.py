@@ -51,6 +51,11 @@ class SweepOutcome:
         return [(s, traces[k]) for k, s in enumerate(self.specs) if k in traces]
 
 
+#: a sweep of more runs keeps no run plans (``plan.MAX_PLANS`` are kept: a large design would
+#: push out every other plan, and its runs are rarely repeated as they are)
+MAX_PLANNED_RUNS = 64
+
+
 def _ignore_sigint() -> None:
     # Ctrl-C goes to the whole process group: the parent alone decides what happens
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -69,6 +74,8 @@ def execute_sweep(
     send_traces: bool = True,
     keep_traces: bool = True,
     dask: DaskSettings | None = None,
+    npz: bool = False,
+    wall_time: bool = False,
 ) -> SweepOutcome:
     """Run every spec; failures and Ctrl-C are recorded in the outcome, not raised.
 
@@ -77,7 +84,12 @@ def execute_sweep(
     resolves the diagram's and ``metrics_node`` (a sweep file's section) for its run.
     ``send_traces``: runs send their traces back (False: metrics-only); ``keep_traces``: the
     outcome keeps them after ``on_result`` (False: memory for one trace at a time).  ``dask``:
-    run on a Dask cluster (``blockflow.sweep_dask``) instead of local processes."""
+    run on a Dask cluster (``blockflow.sweep_dask``) instead of local processes.  ``npz``: runs
+    send their traces as ``.npz`` bytes (``RunRecord.npz``; ``wall_time``: with it) instead.
+
+    Runs that write their traces start from their run plans where kept (``blockflow.plan``),
+    and keep one after a run that had none; on this machine's pool the model they share is
+    loaded here before the workers fork, so that no worker loads numba or the model again."""
     from .compiled.backend import BACKEND_ENV
 
     diagram = str(diagram)
@@ -97,6 +109,11 @@ def execute_sweep(
             send_traces,
             backend,
             dedicated=local if dask is None else dask.scheduler is None,
+            plans=send_traces
+            and len(specs) <= MAX_PLANNED_RUNS
+            and (dask is None or dask.scheduler is None),
+            npz=npz and send_traces,
+            wall_time=wall_time,
         )
         for k, s in enumerate(specs)
     ]
@@ -132,6 +149,8 @@ def execute_sweep(
         except KeyboardInterrupt:
             out.interrupted = True
         return out
+    if tasks[0].plans:
+        _preload(diagram, tasks[0].overrides, backend)
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
     futures: dict[Future, int] = {}
     try:
@@ -156,6 +175,27 @@ def execute_sweep(
     else:
         pool.shutdown(wait=True)
     return out
+
+
+def _preload(diagram: str, overrides: dict[str, str], backend: str) -> None:
+    """Load numba, the integrator and the compiled model of the first run's plan (if kept) in
+    this process, so that the pool's workers inherit them when they fork (each would spend
+    ~1 s of CPU loading them); a sweep's runs share one model (sets change values only)."""
+    import multiprocessing
+
+    if multiprocessing.get_start_method() != "fork":
+        return  # spawned (or forkserver) workers inherit nothing
+    from . import plan
+
+    found = plan.find(diagram, overrides, backend)
+    if found is None:
+        return  # no compiled run known to end well: the workers decide what they load
+    try:
+        from .compiled import rosenbrock  # noqa: F401 - the integrator, loaded once for all
+
+        found.functions()
+    except Exception:  # noqa: BLE001 - the workers load them themselves (and report)
+        pass
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:

@@ -49,6 +49,13 @@ class RunJob:
     #: the process exists for runs (a pool's or a LocalCluster's worker): after its first run,
     #: freeze what is alive (modules, caches) out of the garbage collector's scans
     dedicated: bool = False
+    #: start from the run's plan where one was kept, keep one after a run that had none
+    #: (``blockflow.plan``: a warm sweep loads no diagram)
+    plans: bool = False
+    #: send the trace back as the bytes of its ``.npz`` (compressed here, in parallel, instead
+    #: of by the client one run after another) and not as a Trace; ``wall_time``: store it
+    npz: bool = False
+    wall_time: bool = False
 
 
 @dataclass
@@ -63,6 +70,7 @@ class RunRecord:
     stats: dict[str, Any]
     metrics: dict[str, float] = field(default_factory=dict)
     trace: Trace | None = None
+    npz: bytes | None = None  # the trace as an .npz file (``RunJob.npz``)
 
     @classmethod
     def of(cls, trace: Trace, metrics: list[Metric] | None = None, keep: bool = True) -> RunRecord:
@@ -125,7 +133,10 @@ def run_tasks(jobs: list[RunJob]) -> list[RunRecord | str]:
 
 
 def _run(job: RunJob) -> RunRecord:
-    from .cli import expected_names
+    planned = _planned(job) if job.plans else None
+    if planned is not None:
+        return planned
+    from .cli import expected_names, input_files
     from .diagram import load_diagram
     from .metrics import diagram_metrics
     from .model import compile_diagram
@@ -135,11 +146,46 @@ def _run(job: RunJob) -> RunRecord:
     d = load_diagram(job.diagram, job.overrides)
     model = compile_diagram(d)
     check_trace_size(model, job.max_values)
+    names = expected_names(model)
     metrics = job.metrics
     if metrics is None:  # this run's windows, from its own globals
-        metrics = diagram_metrics(model, expected_names(model), job.metrics_node, job.label)
+        metrics = diagram_metrics(model, names, job.metrics_node, job.label)
     trace = simulate(model, backend=None if d.experiment.backend else job.backend)
-    return RunRecord.of(trace, metrics, keep=job.send_trace)
+    if job.plans:  # with the diagram's own metrics (a sweep file may add some)
+        from . import plan
+
+        own = diagram_metrics(model, names)
+        inputs = input_files(d, job.overrides)
+        plan.save(job.diagram, job.overrides, model, names, own, inputs, trace, job.backend)
+    return _record(job, trace, metrics)
+
+
+def _planned(job: RunJob) -> RunRecord | None:
+    """The run from its plan (None: no plan, or it does not fit the job, or its compiled run
+    did not end well; the full path then runs it and reports what happened)."""
+    from . import plan
+
+    found = plan.find(job.diagram, job.overrides, job.backend)
+    if found is None or (job.max_values is not None and found.trace_values > job.max_values):
+        return None
+    metrics = job.metrics
+    if metrics is None:
+        if job.metrics_node is not None:
+            return None  # a sweep file's metrics: resolved by the full path
+        metrics = found.metrics
+    trace = found.simulate()
+    return None if trace is None else _record(job, trace, metrics)
+
+
+def _record(job: RunJob, trace: Trace, metrics: list[Metric] | None) -> RunRecord:
+    record = RunRecord.of(trace, metrics, keep=job.send_trace and not job.npz)
+    if job.send_trace and job.npz:
+        import io
+
+        buffer = io.BytesIO()
+        trace.write_npz(buffer, wall_time=job.wall_time)
+        record.npz = buffer.getvalue()
+    return record
 
 
 # ---- which blockflow ---------------------------------------------------------------------------

@@ -133,6 +133,12 @@ class Trace:
         Deflate-compressed as ``np.savez_compressed`` (``compress=False``: stored), written
         atomically, with fixed member dates: identical runs give identical bytes.
         ``stats['wall_time']`` only when asked for (it varies run to run)."""
+        with atomic_output(path) as tmp, open(tmp, "wb") as fh:
+            self.write_npz(fh, wall_time=wall_time, compress=compress)
+
+    def write_npz(self, file: Any, *, wall_time: bool = False, compress: bool = True) -> None:
+        """:meth:`to_npz` into an open binary file (a sweep's worker compresses a trace into
+        memory and the client writes the bytes)."""
         import numpy as np
 
         stats = dict(self.stats)
@@ -155,7 +161,7 @@ class Trace:
         arrays = {"t": self.t, "meta": np.array(json.dumps(meta, default=str))}
         arrays.update(self.values)
         method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
-        with atomic_output(path) as tmp, zipfile.ZipFile(tmp, "w", method) as zf:
+        with zipfile.ZipFile(file, "w", method) as zf:
             for key, val in arrays.items():
                 info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_EPOCH)
                 info.external_attr = 0o644 << 16
