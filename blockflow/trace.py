@@ -130,8 +130,10 @@ class Trace:
         """NPZ readable by ``np.load`` alone: ``t`` and one array per variable under its own
         name (``np.load(path)['piston.x']``), and ``meta``, a string array holding JSON (name,
         units, diagram, parameters, stats, status, message, names: ``json.loads(str(f['meta']))``).
-        Deflate-compressed as ``np.savez_compressed`` (``compress=False``: stored), written
-        atomically, with fixed member dates: identical runs give identical bytes.
+        Deflate-compressed at level 1 (``compress=False``: stored), written atomically, with
+        fixed member dates: identical runs give identical bytes.  Level 1 against
+        ``np.savez_compressed``'s 6: fig11's trace in 32 ms instead of 94 ms, 1.10 MB against
+        1.08 MB (a sweep writes one per run).
         ``stats['wall_time']`` only when asked for (it varies run to run)."""
         with atomic_output(path) as tmp, open(tmp, "wb") as fh:
             self.write_npz(fh, wall_time=wall_time, compress=compress)
@@ -166,6 +168,7 @@ class Trace:
                 info = zipfile.ZipInfo(f"{key}.npy", date_time=_ZIP_EPOCH)
                 info.external_attr = 0o644 << 16
                 info.compress_type = method
+                _compress_level(info, NPZ_DEFLATE_LEVEL)
                 with zf.open(info, "w", force_zip64=True) as fh:
                     np.lib.format.write_array(fh, np.asanyarray(val), allow_pickle=False)
 
@@ -384,3 +387,15 @@ def _bytes(n: float) -> str:
         if n >= size:
             return f"{n / size:.3g} {unit}"
     return f"{n:.0f} B"
+
+
+#: zlib's level for the traces' members (see :meth:`Trace.to_npz`)
+NPZ_DEFLATE_LEVEL = 1
+
+
+def _compress_level(info: zipfile.ZipInfo, level: int) -> None:
+    """The deflate level of one member (``ZipInfo.compress_level`` from Python 3.13 on)."""
+    try:
+        info.compress_level = level  # type: ignore[attr-defined]
+    except AttributeError:
+        info._compresslevel = level  # type: ignore[attr-defined]
