@@ -101,12 +101,27 @@ def expand(t: Template, k: int, args: list[str], namespace: dict[str, Any], modu
     The arguments are not parsed: each becomes a placeholder name in the template, replaced by
     the parenthesised argument text after unparsing.  A parenthesised operand is exactly what
     substituting its tree would give (the same operations in the same order), and an argument
-    that sums thousands of drivers costs no recursion here."""
-    holders = [f"_bf_arg{n}_" for n in range(len(args))]
+    that sums thousands of drivers costs no recursion here.  The unparsed template is made once
+    per template, expression and module (a sweep's worker generates the same model each run)."""
+    text, entries = _unparsed(t, k, module)
+    namespace.update(entries)
+    return _PLACEHOLDER.sub(lambda m: f"({args[int(m[1])]})", text)
+
+
+#: (id(template), k, module) -> (template, text with placeholders, namespace entries); the
+#: templates live as long as :func:`template`'s cache, the check of identity is for safety
+_UNPARSED: dict[tuple[int, int, str], tuple[Template, str, tuple[tuple[str, Any], ...]]] = {}
+
+
+def _unparsed(t: Template, k: int, module: str) -> tuple[str, tuple[tuple[str, Any], ...]]:
+    found = _UNPARSED.get((id(t), k, module))
+    if found is not None and found[0] is t:
+        return found[1], found[2]
     arg_nodes: dict[str, ast.expr] = {
-        name: ast.Name(h, ast.Load()) for name, h in zip(t.args, holders, strict=True)
+        name: ast.Name(f"_bf_arg{n}_", ast.Load()) for n, name in enumerate(t.args)
     }
     names: dict[str, ast.expr] = {}
+    entries: list[tuple[str, Any]] = []
     for name, value in t.free:
         if (
             isinstance(value, bool)
@@ -114,13 +129,14 @@ def expand(t: Template, k: int, args: list[str], namespace: dict[str, Any], modu
             or not math.isfinite(value)
         ):
             key = f"G_{module.replace('.', '_')}_{name}"
-            namespace[key] = value
+            entries.append((key, value))
             names[name] = ast.Name(key, ast.Load())
         else:
             names[name] = ast.parse(repr(value), mode="eval").body
     tree = _Substitute(arg_nodes, names).visit(copy.deepcopy(t.returns[k]))
     text = ast.unparse(ast.fix_missing_locations(tree))
-    return _PLACEHOLDER.sub(lambda m: f"({args[int(m[1])]})", text)
+    _UNPARSED[(id(t), k, module)] = (t, text, tuple(entries))
+    return text, tuple(entries)
 
 
 _PLACEHOLDER = re.compile(r"\b_bf_arg(\d+)_\b")

@@ -527,8 +527,28 @@ def to_si(q: pint.Quantity, unit: str) -> float:
 
 
 def parse_si(text: Any, unit: str, values: dict[str, pint.Quantity] | None = None) -> float:
-    """``parse_si('160 mm', 'm') == 0.16``."""
+    """``parse_si('160 mm', 'm') == 0.16``.
+
+    A text that names no global (``9 MPa``, ``2 * 5 ms``) has one value whatever the globals:
+    it is parsed once per process (a sweep's worker reads the same diagram each run; pint's
+    parse is most of a load).  A text that fails is parsed again with the globals, for the
+    error that names them."""
+    if isinstance(text, str) and len(text) <= MAX_LITERAL_CACHED:
+        if not values or not any(w in values for w in _word_set(text)):
+            try:
+                return _literal_si(text, unit)
+            except UnitProblem:
+                pass
     return to_si(quantity(text, values), unit)
+
+
+#: the longest text :func:`parse_si` remembers (a few hundred distinct texts per diagram)
+MAX_LITERAL_CACHED = 200
+
+
+@functools.lru_cache(maxsize=8192)
+def _literal_si(text: str, unit: str) -> float:
+    return to_si(quantity(text), unit)  # a float: nothing a caller can change
 
 
 def check_unit(unit: str) -> None:
