@@ -151,6 +151,7 @@ def execute_sweep(
         return out
     if tasks[0].plans:
         _preload(diagram, tasks[0].overrides, backend)
+    _freeze_for_fork()
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_sigint)
     futures: dict[Future, int] = {}
     try:
@@ -175,6 +176,17 @@ def execute_sweep(
     else:
         pool.shutdown(wait=True)
     return out
+
+
+def _freeze_for_fork() -> None:
+    """Before forking the pool's workers: what this process holds leaves the garbage
+    collector's generations, so that a worker's collections do not walk (and copy, page by
+    page, from the parent) every inherited object."""
+    import gc
+    import multiprocessing
+
+    if multiprocessing.get_start_method() == "fork":
+        gc.freeze()
 
 
 def _preload(diagram: str, overrides: dict[str, str], backend: str) -> None:
