@@ -310,7 +310,7 @@ class Block:
     def rule_tree(cls, output: str) -> Any:
         """The parsed unit rule of a signal output (checked when the class was defined)."""
         from .contract import rule_names
-        from .signal_units import parse_rule
+        from .units import parse_rule
 
         cache = cls.__dict__.get("_rule_trees")
         if cache is None:

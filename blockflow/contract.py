@@ -161,7 +161,7 @@ def contract_problems(cls: type[Block]) -> Sequence[str]:
             )
             continue
         try:
-            from .signal_units import parse_rule
+            from .units import parse_rule
 
             parse_rule(rule, rule_names(cls))
         except Exception as exc:  # noqa: BLE001 - any fault of the rule text is reported
