@@ -1,7 +1,7 @@
 """Benchmark: how blockflow's cost grows with the size of the system (issue 10).
 
     python3 tests/benchmark_scaling.py [--n 1 2 4 8 16 32 64] [--lsoda-max 64] [--bdf-dense]
-                                       [--t-end SECONDS] [--repeat 3]
+                                       [--no-compiled] [--no-chain] [--t-end SECONDS] [--repeat 3]
 
 For each N the bank of N fig11 cylinders on one supply (``diagrams/families/cylinder_bank.py``)
 is generated and, in a fresh process per N (so the peak memory is that case's own):
@@ -9,14 +9,17 @@ is generated and, in a fresh process per N (so the peak memory is that case's ow
 * ``load``: ``load_diagram`` of the written YAML file; ``compile``: ``compile_diagram`` (the
   Model build: wiring, graph, schedule, generated code); ``pattern``: ``jacobian_pattern``
   and ``column_groups`` (the groups scipy's BDF would need, and their number);
-* ``bdf``: the Python backend's BDF with the sparsity pattern (``jac_sparsity``: every bank of
-  N >= 2 has more than ``SPARSE_MIN_STATES`` states), and ``lsoda``: odeint's LSODA as today
-  (the bank's pattern is an arrowhead, so LSODA stays dense); optionally ``bdf-dense``, BDF
-  with the pattern switched off.  Solve time as CPU time of the process (``process_time``;
-  wall time beside it: the machine may be shared), steps, rhs calls (finite-difference
-  Jacobian columns included), Jacobians.  Each solve runs ``--repeat`` times and the fastest
-  counts (a shared machine slows single runs down by up to 10x; ``spread`` is the slowest
-  over the fastest CPU time);
+* ``bdf``: the Python backend's BDF with the Jacobian by the chain rule through the supply's
+  summed inputs (``blockflow.chain``, from N = 3; ``jac_sparsity`` below), ``lsoda``: odeint's
+  LSODA as today (the bank's pattern is an arrowhead, so LSODA stays dense), ``compiled``: the
+  compiled backend (RODAS4, the chain from N = 3; ``jit``: the model's numba compile, ``cold``
+  when its module was not in the cache, which is ``$BLOCKFLOW_CACHE_DIR``); optionally
+  ``bdf-dense``, BDF with the pattern switched off.  ``--no-chain`` runs every solver with
+  the plain grouped Jacobian (the chain switched off), for comparison.  Solve time as CPU
+  time of the process (``process_time``; wall time beside it: the machine may be shared),
+  steps, rhs calls (finite-difference Jacobian columns included), Jacobians.  Each solve
+  runs ``--repeat`` times and the fastest counts (a shared machine slows single runs down by
+  up to 10x; ``spread`` is the slowest over the fastest CPU time);
 * peak memory: ``tracemalloc`` peak of load + compile (run again under tracemalloc after the
   timed run: tracing slows Python down), and the process's peak RSS after the solves.
 
@@ -58,7 +61,9 @@ def simulate_python(model, exp):
     return python(model, exp) if python is not None else solve.simulate(model, exp)
 
 
-def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -> dict:
+def one_case(
+    n: int, solvers: list[str], t_end: float | None, repeat: int = 1, use_chain: bool = True
+) -> dict:
     """Every measurement of one N, in this process."""
     import dataclasses
     import resource
@@ -67,7 +72,7 @@ def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -
     sys.path.insert(0, str(FAMILY))
     from cylinder_bank import cylinder_bank
 
-    from blockflow import integrators
+    from blockflow import chain, integrators
     from blockflow.diagram import load_diagram
     from blockflow.model import compile_diagram
     from blockflow.sparsity import column_groups, density, jacobian_pattern
@@ -78,6 +83,8 @@ def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -
         c0 = time.process_time()
         text = cylinder_bank(n)
         out["generate"] = time.process_time() - c0
+        if t_end is not None:  # in the diagram: the time events are announced up to t_end
+            text = text.replace("t_end: t2", f"t_end: {t_end!r}")
         path.write_text(text, encoding="utf-8")
         c0 = time.process_time()
         d = load_diagram(path)
@@ -93,7 +100,11 @@ def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -
     pattern = jacobian_pattern(model)
     groups = column_groups(pattern)
     out["pattern"] = time.process_time() - c0
+    if not use_chain:
+        chain.MIN_GAIN = float("inf")
+    found = chain.find_chain(model)
     out.update(
+        chain_groups=found.n_groups if found is not None else 0,
         blocks=len(d.instances),
         states=model.n_states,
         nnz=int(pattern.nnz),
@@ -102,9 +113,11 @@ def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -
     )
     for solver in solvers:
         name, dense = solver, solver == "bdf-dense"
+        if solver == "compiled":
+            out.update(_jit(model))
         exp = dataclasses.replace(d.experiment, solver="bdf" if dense else solver)
-        if t_end is not None:
-            exp = dataclasses.replace(exp, t_end=t_end)
+        if solver == "compiled":
+            exp = d.experiment
         keep = integrators.SPARSE_MIN_STATES
         if dense:
             integrators.SPARSE_MIN_STATES = 10**9
@@ -112,7 +125,7 @@ def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -
         try:
             for _ in range(repeat):
                 w0, c0 = time.perf_counter(), time.process_time()
-                trace = simulate_python(model, exp)
+                trace = run(model, exp, compiled=solver == "compiled")
                 cpus.append(time.process_time() - c0)
                 walls.append(time.perf_counter() - w0)
         finally:
@@ -131,6 +144,27 @@ def one_case(n: int, solvers: list[str], t_end: float | None, repeat: int = 1) -
     return out
 
 
+def _jit(model) -> dict:
+    """The compiled model's build: numba compile (cold) or cache load (warm), CPU time."""
+    from blockflow.compiled import backend, cache_dir
+    from blockflow.compiled.module import model_code
+
+    code = model_code(model)
+    cold = not (cache_dir() / "models" / f"m_{code.key}.py").exists()
+    c0 = time.process_time()
+    backend.prepare(model)
+    return {"jit": time.process_time() - c0, "jit_cold": cold}
+
+
+def run(model, exp, compiled: bool = False):
+    """One run on the Python backend or, ``compiled``, the compiled one (errors raised)."""
+    if not compiled:
+        return simulate_python(model, exp)
+    from blockflow.compiled import backend
+
+    return backend.simulate_compiled(model, exp, explicit=True)
+
+
 def slope(ns, values) -> float:
     ns, values = np.asarray(ns, float), np.asarray(values, float)
     ok = values > 0
@@ -144,9 +178,11 @@ BUILD_COLUMNS = (
     ("states", "states", "{:d}"),
     ("nnz", "pattern nnz", "{:d}"),
     ("groups", "groups", "{:d}"),
+    ("chain_groups", "chain groups", "{:d}"),
     ("load", "load s", "{:.3f}"),
     ("compile", "compile s", "{:.3f}"),
     ("pattern", "pattern s", "{:.4f}"),
+    ("jit", "jit s", "{:.2f}"),
     ("mem_build_mb", "build MiB", "{:.1f}"),
     ("peak_rss_mb", "peak RSS MiB", "{:.0f}"),
 )
@@ -179,7 +215,10 @@ def _table(rows: list[dict], columns, get) -> list[str]:
 
 def report(rows: list[dict], solvers: list[str]) -> str:
     lines = ["model build (load, compile, pattern; memory)", ""]
-    lines += _table(rows, BUILD_COLUMNS, lambda r, k: r[k])
+    lines += _table(rows, BUILD_COLUMNS, lambda r, k: r.get(k, float("nan")))
+    cold = [str(r["n"]) for r in rows if r.get("jit_cold")]
+    if cold:
+        lines.append(f"jit: numba compiled the model (cold cache) for N = {', '.join(cold)}")
     for s in solvers:
         lines += ["", f"solve: {s}", ""]
         lines += _table(rows, SOLVE_COLUMNS, lambda r, k, s=s: r[s][k] if s in r else None)
@@ -210,19 +249,27 @@ def main() -> int:
     ap.add_argument("--case", type=int, help=argparse.SUPPRESS)  # one N, in this process
     ap.add_argument("--solvers", nargs="*", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", type=Path, help="also write the rows as JSON")
+    ap.add_argument(
+        "--only", nargs="+", choices=("compiled", "bdf", "lsoda"), help="these solvers only"
+    )
+    ap.add_argument("--no-chain", action="store_true", help="the plain grouped Jacobian")
     a = ap.parse_args()
     if a.case is not None:
-        print(json.dumps(one_case(a.case, a.solvers or [], a.t_end, a.repeat)))
+        case = one_case(a.case, a.solvers or [], a.t_end, a.repeat, not a.no_chain)
+        print(json.dumps(case))
         return 0
     rows = []
-    all_solvers = ["bdf", "lsoda"] + (["bdf-dense"] if a.bdf_dense else [])
+    wanted = a.only or ["compiled", "bdf", "lsoda"]
+    all_solvers = [s for s in ("compiled", "bdf", "lsoda") if s in wanted]
+    all_solvers += ["bdf-dense"] if a.bdf_dense else []
     for n in a.n:
-        solvers = ["bdf"]
-        if n <= a.lsoda_max:
+        solvers = [s for s in ("compiled", "bdf") if s in wanted]
+        if n <= a.lsoda_max and "lsoda" in wanted:
             solvers.append("lsoda")
         if a.bdf_dense and n <= a.bdf_dense_max:
             solvers.append("bdf-dense")
         cmd = [sys.executable, __file__, "--case", str(n), "--solvers", *solvers]
+        cmd += ["--no-chain"] if a.no_chain else []
         if a.t_end is not None:
             cmd += ["--t-end", str(a.t_end)]
         cmd += ["--repeat", str(a.repeat)]

@@ -494,10 +494,10 @@ def test_buffer_full_reruns_with_more_rows():
         1e-10, np.full(n, 1e-12), 0.0, 0.0, np.arange(n), *rb.csc_pattern(None, n), 2,
         np.array([-1]), np.zeros(0), np.zeros(0, np.int64), ts, np.zeros(cap),
         np.zeros((cap, n)), np.zeros((cap, 0)), np.zeros(n), np.zeros(rb.N_INFO),
-        np.zeros(rb.N_STATS, np.int64), *rb.DENSE_PLAN,
+        np.zeros(rb.N_STATS, np.int64), *rb.DENSE_PLAN, *rb.NO_CHAIN,
     )  # fmt: skip
     assert rb.integrate(*args) == rb.BUFFER_FULL
-    assert args[-7][rb.ST_ROWS] == cap
+    assert args[-12][rb.ST_ROWS] == cap
 
 
 # ---------------------------------------------------------------------------------------------

@@ -57,8 +57,12 @@ def simulate(model, exp=None):
     return python(model, exp) if python is not None else solve.simulate(model, exp)
 
 
-def bank(n: int):
-    return compile_diagram(diagram_from_text(cylinder_bank(n), f"cylinder_bank_{n}.yaml"))
+def bank(n: int, t_end: str | None = None):
+    """The bank of ``n`` cylinders compiled (its experiment ending at ``t_end`` if given)."""
+    text = cylinder_bank(n)
+    if t_end is not None:
+        text = text.replace("t_end: t2", f"t_end: {t_end}")
+    return compile_diagram(diagram_from_text(text, f"cylinder_bank_{n}.yaml"))
 
 
 @pytest.fixture(scope="module")

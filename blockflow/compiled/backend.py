@@ -168,7 +168,9 @@ def _simulate_compiled(model: Any, exp: Any) -> Any:
     y, ev_k = solve.start_state(model, exp, t_events)
     later = t_events[ev_k:]
     samples = solve.sample_times(exp, sorted({te for te, _, _ in later}))
-    params = {(b, p): float(model.flat.params[b][p]) for b, p in code.generator.param_keys}
+    params = {  # the chain's slots (block "") start at 0: the plain rhs
+        (b, p): float(model.flat.params[b][p]) if b else 0.0 for b, p in code.generator.param_keys
+    }
     data = data_vector(code, list(model.modes), params, event_table(model, later, code))
     atol = solve.atol_vector(model, exp)
     h_max = exp.max_step if math.isfinite(exp.max_step) else exp.t_end - exp.t_start
@@ -192,6 +194,7 @@ def _simulate_compiled(model: Any, exp: Any) -> Any:
         samples=samples,
         jac_pattern=pattern,
         groups=groups,
+        chain=_chain_arrays(model, code),
     )
     wall = time.perf_counter() - wall0
     model.modes[:] = list(result["modes"][: len(model.modes0)])
@@ -236,6 +239,22 @@ def _structure(model: Any) -> tuple[Any, Any]:
                  column_groups(pattern))  # fmt: skip
         model._compiled_structure = found
     return found
+
+
+def _chain_arrays(model: Any, code: ModelCode) -> tuple[np.ndarray, ...] | None:
+    """The integrator's chain arguments (``chain_jac``) where the model's rhs was written with
+    a chain (``blockflow.chain``: a dense row through summed inputs), else None."""
+    gen = code.generator
+    if gen.chain_slots is None or model.n_states < STRUCTURED_MIN_STATES:
+        return None
+    c = gen.chain
+    return (
+        c.groups.astype(np.int64),
+        c.pattern.indptr.astype(np.int64),
+        c.pattern.indices.astype(np.int64),
+        c.owner.astype(np.int64),
+        np.array(gen.chain_slots, dtype=np.int64),
+    )
 
 
 def _failure(model: Any, code: ModelCode, result: dict) -> SimulationError:

@@ -18,6 +18,13 @@ the block's number followed by the modes the event sets (``event_table``).  A bl
 events would need the state at the event is refused here, with its name.
 
 Non-scalar parameters (tables, programs) stay literals of the module, as in ``check --emit``.
+
+A model with a chain (``blockflow.chain``: summed inputs taken as variables for its Jacobian)
+gets slots in ``M`` right after the modes, registered as parameters of the block ``""``: a flag,
+one per input ``u_k``, one per driver ``v_d`` (``chain_slots``).  ``rhs`` reads each such input
+as ``M[u_k]`` when the flag is ``chain_jac.HOLD`` (else it sums as always) and writes every
+driver's value into ``M`` when the flag is not 0; the integrator's Jacobian sets the flag
+(``blockflow.compiled.chain_jac``).  The other functions never read the slots.
 """
 
 from __future__ import annotations
@@ -46,12 +53,17 @@ class NotCompilable(BlockflowError):
 class NumbaGenerator(Generator):
     """``Generator`` writing numba-compilable functions over the data vector ``M``."""
 
-    def __init__(self, flat: Any, inline: bool = True):
+    def __init__(self, flat: Any, inline: bool = True, chain: Any = None):
         super().__init__(flat, inline)
         self.n_modes = len(flat.modes)
         #: (block, parameter) -> its slot in M
         self.param_slot: dict[VarRef, int] = {}
         self.param_keys: list[VarRef] = []
+        self.chain = chain
+        self.split = {u: k for k, u in enumerate(chain.inputs)} if chain is not None else {}
+        #: (flag, first u, first v) slots in M, once rhs is written with a chain
+        self.chain_slots: tuple[int, int, int] | None = None
+        self._holding = False  # writing rhs: the chain's inputs may be held
 
     # ---- values --------------------------------------------------------------------------
 
@@ -65,6 +77,20 @@ class NumbaGenerator(Generator):
             return f"M[{self.param_slot[key]}]"
         return super()._param(bid, pname)
 
+    def _chain_slot(self, name: str) -> int:
+        key = ("", name)  # no block has an empty id
+        self.param_slot[key] = self.n_modes + len(self.param_keys)
+        self.param_keys.append(key)
+        return self.param_slot[key]
+
+    def _input(self, inp, computed: set[VarRef]) -> str:
+        plain = super()._input(inp, computed)
+        k = self.split.get((inp.block, inp.name))
+        if not self._holding or k is None or not all(d in computed for d in inp.drivers):
+            return plain
+        flag, u0, _ = self.chain_slots
+        return f"(M[{u0 + k}] if M[{flag}] == 1.0 else ({plain}))"
+
     @property
     def table_offset(self) -> int:
         """Where the time-event table starts in ``M`` (after the modes and parameters)."""
@@ -76,11 +102,26 @@ class NumbaGenerator(Generator):
     # ---- the four functions --------------------------------------------------------------
 
     def rhs(self, calls: list[Call]) -> str:
+        if self.chain is not None and self.chain_slots is None:
+            flag = self._chain_slot("chain flag")
+            us = [self._chain_slot(f"chain u{k}") for k in range(len(self.chain.inputs))]
+            vs = [self._chain_slot(f"chain v{d}") for d in range(len(self.chain.drivers))]
+            self.chain_slots = (flag, us[0], vs[0])
         lines = ["def rhs(t, y, M, dydt):"] + self._unpack_states()
-        body, computed = self._calls(calls)
-        lines += body
-        calls_lines, ders = self._derivative_calls(computed)
+        self._holding = self.chain is not None
+        try:
+            body, computed = self._calls(calls)
+            lines += body
+            calls_lines, ders = self._derivative_calls(computed)
+        finally:
+            self._holding = False
         lines += calls_lines
+        if self.chain_slots is not None:
+            flag, _, v0 = self.chain_slots
+            lines.append(f"    if M[{flag}] != 0.0:")
+            lines += [
+                f"        M[{v0 + d}] = {self.local[p]}" for d, p in enumerate(self.chain.drivers)
+            ]
         for s, name in ders:
             target = f"dydt[{s.start}]" if not s.vector else f"dydt[{s.start}:{s.start + s.size}]"
             lines.append(f"    {target} = {name}")

@@ -47,7 +47,9 @@ class ModelCode:
 def model_code(model: Any) -> ModelCode:
     """The numba module text of ``model`` (a ``blockflow.model.Model``)."""
     f = model.flat
-    gen = NumbaGenerator(f, inline=True)
+    from ..chain import find_chain
+
+    gen = NumbaGenerator(f, inline=True, chain=find_chain(model))  # chain: its Jacobian's slots
     table_blocks = sorted({bid for _, bid, _ in f.time_events}, key=list(f.classes).index)
     for bid in table_blocks:
         cls = f.classes[bid]

@@ -105,6 +105,8 @@ configure_numba_cache()
 import numba  # noqa: E402
 from numba import float64, int64, types  # noqa: E402
 
+from blockflow.compiled.chain_jac import check as chain_check  # noqa: E402
+from blockflow.compiled.chain_jac import jacobian as chain_jacobian  # noqa: E402
 from blockflow.compiled.linalg import lu_factor, lu_solve  # noqa: E402
 from blockflow.compiled.sparse_lu import factor as sparse_factor  # noqa: E402
 from blockflow.compiled.sparse_lu import solve as sparse_solve  # noqa: E402
@@ -112,8 +114,8 @@ from blockflow.compiled.sparse_lu import solve as sparse_solve  # noqa: E402
 #: the sources compiled into ``integrate``'s one cache entry besides this file.  numba checks
 #: only this file's time stamp when it loads that entry, so a change to them must change this
 #: file: tests/test_sparse_lu.py checks that this hash is theirs (update it with them)
-DEPENDENCIES = ("linalg.py", "sparse_lu.py")
-DEPENDENCIES_SHA256 = "27288b7004c10ae4"
+DEPENDENCIES = ("linalg.py", "sparse_lu.py", "chain_jac.py")
+DEPENDENCIES_SHA256 = "0926f1a9ce0bdca9"
 
 # ---------------------------------------------------------------------------------------------
 # the model's functions: signatures (for @njit) and first-class function types (for arguments)
@@ -198,6 +200,7 @@ BAD_INPUT_TEXT = {
     10: "out_t/out_y/out_v: out_y not (rows, n), or row counts differ",
     11: "fail_y not len(y0) long",
     12: "jac_fd neither 1 (forward) nor 2 (central differences)",
+    13: "chain: arrays that do not fit (sizes, slots in modes, rows, groups sharing a row)",
 }
 
 # ---------------------------------------------------------------------------------------------
@@ -734,6 +737,7 @@ INTEGRATE_SIG = int64(
     I1, F1, I1, F1,  # directions, te_times, te_ids, samples
     F1, F2, F2, F1, F1, I1,  # out_t, out_y, out_v, fail_y, info, stats
     I1, I1, I1, I1, I1, I1,  # sparse LU plan (sparse_lu.Plan; empty arrays: dense LU)
+    I1, I1, I1, I1, I1,  # the chain (chain_jac; empty arrays: none)
 )  # fmt: skip
 
 
@@ -741,7 +745,8 @@ INTEGRATE_SIG = int64(
 def integrate(
     rhs, rec, zc, evt, t0, t_end, y0, modes, rtol, atol, h_max, h_init, groups, jac_indptr,
     jac_indices, jac_fd, directions, te_times, te_ids, samples, out_t, out_y, out_v, fail_y,
-    info, stats, sp_perm, sp_indptr, sp_indices, sp_diag, sp_jac_pos, sp_diag_pos,
+    info, stats, sp_perm, sp_indptr, sp_indices, sp_diag, sp_jac_pos, sp_diag_pos, ch_groups,
+    ch_indptr, ch_indices, ch_owner, ch_slots,
 ):  # fmt: skip
     """Integrate from ``t0`` to ``t_end`` with every sample, time event and state event; returns
     the status (``OK``, ``BUFFER_FULL``, ...: the module's docstring).
@@ -769,7 +774,12 @@ def integrate(
       ``out_t``: float64[R], ``out_y``: float64[R, n], ``out_v``: float64[R, n_rec];
       ``fail_y``: float64[n], the state where a failure happened; ``info``: float64[N_INFO]
       (``INFO_T``: the time reached or of the failure, ``INFO_H``: the last step size);
-      ``stats``: int64[N_STATS] (``ST_*``; ``stats[ST_ROWS]`` rows were written).
+      ``stats``: int64[N_STATS] (``ST_*``; ``stats[ST_ROWS]`` rows were written);
+    - the sparse LU's plan (``sparse_lu.Plan``; six empty arrays: the dense LU);
+    - the chain (``chain_jac``; five empty arrays: none): ``ch_groups``: int64[n + m] the
+      groups of the augmented columns, ``ch_indptr``, ``ch_indices``: its CSC pattern (rows
+      0..n+p-1), ``ch_owner``: int64[p], ``ch_slots``: int64[3] (flag, u and v offsets in
+      ``modes``).  The plain pattern and groups still give the LU its pattern.
     """
     if stats.shape[0] < N_STATS or info.shape[0] < N_INFO:
         if stats.shape[0] > ST_DETAIL:
@@ -796,6 +806,9 @@ def integrate(
         bad = _group_columns(groups, jac_indptr, jac_indices, gptr, gcols)
     if bad == 0 and jac_fd != 1 and jac_fd != 2:
         bad = 12
+    chain = ch_slots.shape[0] > 0
+    if bad == 0 and chain:
+        bad = chain_check(ch_groups, ch_indptr, ch_indices, ch_owner, ch_slots, n, modes.shape[0])
     if bad != 0:
         stats[ST_DETAIL] = bad
         return BAD_INPUT
@@ -909,10 +922,23 @@ def integrate(
                     return NON_FINITE
                 for i in range(n):
                     ft[i] = (ftmp[i] - f0[i]) / dt
-                status = _jacobian(
-                    rhs, t, y, f0, modes, atol, rtol, gptr, gcols, jac_indptr, jac_indices,
-                    jac_fd, jac, ytmp, ftmp, fminus, delta, dminus, stats, fail_y, info,
-                )  # fmt: skip
+                if chain:
+                    calls = chain_jacobian(
+                        rhs, t, y, f0, modes, atol, rtol, CBRT_EPS if jac_fd == 2 else SQRT_EPS,
+                        jac_fd, jac, ch_groups, ch_indptr, ch_indices, ch_owner, ch_slots, fail_y,
+                    )  # fmt: skip
+                    status = OK
+                    if calls < 0:  # fail_y holds the perturbed state
+                        info[INFO_T] = t
+                        status = NON_FINITE
+                    else:
+                        stats[ST_RHS] += calls
+                        stats[ST_JACOBIANS] += 1
+                else:
+                    status = _jacobian(
+                        rhs, t, y, f0, modes, atol, rtol, gptr, gcols, jac_indptr, jac_indices,
+                        jac_fd, jac, ytmp, ftmp, fminus, delta, dminus, stats, fail_y, info,
+                    )  # fmt: skip
                 if status != OK:
                     info[INFO_H] = h_next
                     return status
@@ -1153,6 +1179,8 @@ def integrate(
 
 #: the sparse-LU arguments of ``integrate`` that select the dense LU
 DENSE_PLAN = tuple(np.zeros(0, np.int64) for _ in range(6))
+#: the chain arguments of ``integrate`` that select the plain grouped Jacobian
+NO_CHAIN = tuple(np.zeros(0, np.int64) for _ in range(5))
 #: below this many states the dense LU is as fast (its loops are shorter than the plan's)
 SPARSE_MIN_STATES = 40
 
@@ -1258,6 +1286,7 @@ def solve(
     max_state_events: int = 1000,
     max_rows: int = 10_000_000,
     sparse: bool | None = None,
+    chain=None,
 ) -> dict:
     """:func:`integrate` with the outputs allocated, rerun with 4x the rows on ``BUFFER_FULL``
     (up to ``max_rows``), the rows trimmed.
@@ -1267,7 +1296,8 @@ def solve(
     function (default: none); ``te_ids`` default to ``arange(len(te_times))``; ``groups``
     default to one column per group; ``jac_pattern``: see :func:`csc_pattern`; ``sparse``: the
     linear solves by the sparse LU on the pattern (``sparse_lu``; None: when the pattern is
-    sparse enough to pay, ``use_sparse``) or the dense one.
+    sparse enough to pay, ``use_sparse``) or the dense one; ``chain``: None, or the five
+    chain arrays of :func:`integrate` (``groups, indptr, indices, owner, slots``).
 
     Returns a dict: ``t, y, v`` (rows), ``status`` (int), ``message`` (text), ``stats`` (a dict
     by ``STATS_NAMES``), ``modes`` (final), ``t_fail, y_fail`` (where a failure happened),
@@ -1298,6 +1328,11 @@ def solve(
     if sparse is None:
         sparse = use_sparse(indices.size, n)
     lu_plan = sparse_plan(indptr, indices, n) if sparse and n else DENSE_PLAN
+    chain_args = (
+        NO_CHAIN
+        if chain is None
+        else tuple(np.ascontiguousarray(a, np.int64).reshape(-1) for a in chain)
+    )
     cap = samp.size + max(int(max_state_events), 0)
     runs = 0
     while True:
@@ -1312,7 +1347,7 @@ def solve(
         status = integrate(
             rhs, rec, zc, evt, float(t0), float(t_end), y0, md, float(rtol), atol_v,
             float(h_max), float(h_init), grp, indptr, indices, int(jac_fd), dirs, te_t, te_i, samp,
-            out_t, out_y, out_v, fail_y, info, stats, *lu_plan,
+            out_t, out_y, out_v, fail_y, info, stats, *lu_plan, *chain_args,
         )  # fmt: skip
         if status == BUFFER_FULL and cap < max_rows:
             cap = min(4 * cap, int(max_rows))
