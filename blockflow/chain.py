@@ -25,13 +25,15 @@ pattern's groups.  Models without such an input (every shipped diagram: at most 
 today's Jacobian, bit for bit.
 
 Both backends: the Python backend's BDF and Radau get ``jac`` (``ChainJacobian``, forward
-differences as scipy's own, a sparse matrix), the compiled integrator the augmented pattern and
-groups (``blockflow.compiled.chain_jac``), each with the model's rhs in a form that holds the
-inputs and returns the drivers (``SplitGenerator`` here; ``NumbaGenerator`` there).
+differences as scipy's own, a sparse matrix), its LSODA the same as an ndarray (``Dfun``), the
+compiled integrator the augmented pattern and groups (``blockflow.compiled.chain_jac``), each
+with the model's rhs in a form that holds the inputs and returns the drivers
+(``SplitGenerator`` here; ``NumbaGenerator`` there).
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -160,7 +162,11 @@ class SplitGenerator(Generator):
         lines += body + derivative_lines
         lines.append("    if v is not None:")
         lines.append(f"        v[:] = ({', '.join(self.local[d] for d in self.chain.drivers)},)")
-        lines.append(f"    return concat(({', '.join(f'atleast_1d({d})' for _, d in ders)},))")
+        if self.scalar_states:  # as rhs does: a list is built faster than a concatenation
+            self.namespace["array"] = np.array
+            lines.append(f"    return array([{', '.join(d for _, d in ders)}])")
+        else:
+            lines.append(f"    return concat(({', '.join(f'atleast_1d({d})' for _, d in ders)},))")
         return "\n".join(lines)
 
 
@@ -177,7 +183,10 @@ class ChainJacobian:
     """``jac(t, y)`` for scipy's BDF and Radau: forward differences (step ``sqrt(eps)
     max(|y_j|, atol_j / rtol)``; for an input ``sqrt(eps) max(|u_k|, sum |v_d|)``), one
     ``rhs_split`` call per group plus one at ``(t, y)``, assembled by the chain rule into a
-    sparse matrix on the plain pattern.  ``calls[0]`` counts the evaluations."""
+    sparse matrix on the plain pattern.  ``calls[0]`` counts the evaluations.  ``dense``: the
+    matrix as an ndarray instead (``as_dense``: LSODA's, whose LU is dense or banded)."""
+
+    dense = False
 
     def __init__(self, model: Any, chain: Chain, threshold: np.ndarray):
         self.model, self.chain = model, chain
@@ -194,8 +203,16 @@ class ChainJacobian:
             (np.ones(self.p), (chain.owner, np.arange(self.p))), shape=(self.m, self.p)
         )
         self.calls = [0]
+        # the dense assembly's scatter: F_x entries to J's flat index, V_x rows summed into
+        # U = S V_x (m x n), and each F_u entry's row of J gets its value times U's row
+        r, c, n = self.rows, self.cols, self.n
+        self.fx = np.flatnonzero((r < n) & (c < n))
+        self.vx = np.flatnonzero((r >= n) & (c < n))
+        self.fu = np.flatnonzero((r < n) & (c >= n))
+        self.fx_at = r[self.fx] * n + c[self.fx]
+        self.vx_at = chain.owner[r[self.vx] - n] * n + c[self.vx]
 
-    def __call__(self, t: float, y: np.ndarray) -> csc_matrix:
+    def __call__(self, t: float, y: np.ndarray) -> csc_matrix | np.ndarray:
         n, m, p = self.n, self.m, self.p
         v0 = np.empty(p)
         f0 = self.fn(t, y, None, v0)
@@ -218,10 +235,28 @@ class ChainJacobian:
                     break
                 self.calls[0] += 1
             data[entries] = diff[self.rows[entries]] / h[self.cols[entries]]
+        if self.dense:
+            return self._dense(data)
         aug = csc_matrix((data, self.chain.pattern.indices, self.chain.pattern.indptr),
                          shape=self.chain.pattern.shape)  # fmt: skip
         fx, fu, vx = aug[:n, :n], aug[:n, n:], aug[n:, :n]
         return csc_matrix(fx + fu @ (self.sum @ vx))
+
+    def _dense(self, data: np.ndarray) -> np.ndarray:
+        """``F_x + F_u S V_x`` as an ndarray from the augmented entries, by index arithmetic
+        (scipy.sparse's products cost more than the few rhs calls at these sizes)."""
+        n, m = self.n, self.m
+        jac = np.bincount(self.fx_at, data[self.fx], minlength=n * n).reshape(n, n)
+        u_x = np.bincount(self.vx_at, data[self.vx], minlength=m * n).reshape(m, n)
+        rows, ks = self.rows[self.fu], self.cols[self.fu] - n
+        np.add.at(jac, rows, data[self.fu][:, None] * u_x[ks])
+        return jac
+
+    def as_dense(self) -> ChainJacobian:
+        """This Jacobian returning ndarrays (its own call counter)."""
+        found = copy.copy(self)
+        found.dense, found.calls = True, [0]
+        return found
 
 
 def chain_jacobian(model: Any, threshold: np.ndarray) -> ChainJacobian | None:

@@ -8,9 +8,10 @@ A model of more than ``SPARSE_MIN_STATES`` states gives the implicit solvers the
 sparsity pattern from its structure (``blockflow.sparsity``): BDF and Radau get
 ``jac_sparsity`` (finite-difference columns grouped, sparse LU), or ``jac`` by the chain rule
 through summed inputs where a dense row would need a group per state (``blockflow.chain``: a
-supply feeding many cylinders), LSODA its band (``ml``, ``mu``) when the natural state order is
-banded narrowly (LSODA cannot reorder); otherwise it stays dense.  Smaller models run exactly
-as before."""
+supply feeding many cylinders); LSODA gets that chain's matrix as a dense ``Dfun`` (its own
+columns would cost one rhs call per state, each O(N), and the arrowhead has no narrow band),
+else its band (``ml``, ``mu``) when the natural state order is banded narrowly (LSODA cannot
+reorder); otherwise it stays dense.  Smaller models run exactly as before."""
 
 from __future__ import annotations
 
@@ -46,18 +47,20 @@ def jacobian_options(model: Model, solver: str, threshold: np.ndarray | None = N
     """Extra arguments for the solver from the model's Jacobian pattern (empty: dense as
     before): for bdf/radau ``jac``, the chain rule through summed inputs (``chain``: a dense
     supply row in a few evaluations; ``threshold``, atol / rtol per state, sets its steps),
-    where the model has such inputs and ``threshold`` is given, else ``jac_sparsity``;
-    ``ml``/``mu`` for odeint's LSODA (``lband``/``uband`` for solve_ivp's) when the band is
-    narrow."""
+    where the model has such inputs and ``threshold`` is given, else ``jac_sparsity``; for
+    LSODA the chain's ``jac`` returning ndarrays (odeint's ``Dfun``), else ``ml``/``mu``
+    (``lband``/``uband`` for solve_ivp's) when the band is narrow."""
     n = model.n_states
     if n <= SPARSE_MIN_STATES or solver not in ("bdf", "radau", "lsoda"):
         return {}
     pattern = cached_pattern(model)
+    jac = chain_jacobian(model, threshold) if threshold is not None else None
     if solver in ("bdf", "radau"):
-        jac = chain_jacobian(model, threshold) if threshold is not None else None
         if jac is not None:
             return {"jac": jac}
         return {"jac_sparsity": pattern} if density(pattern) <= SPARSE_MAX_DENSITY else {}
+    if jac is not None:  # a dense row: no narrow band, and LSODA's own columns cost n calls
+        return {"jac": jac.as_dense()}
     ml, mu = bandwidths(pattern)
     if ml + mu + 1 > BAND_MAX_FRACTION * n:
         return {}
@@ -98,7 +101,8 @@ def odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
     inner = seg[(seg > ta) & (seg < tb)]
     ts = np.concatenate(([ta], inner, [tb]))
     hmax = 0.0 if math.isinf(exp.max_step) else exp.max_step
-    band = jacobian_options(model, "lsoda")
+    band = jacobian_options(model, "lsoda", atol / exp.rtol)
+    jac = band.pop("jac", None)  # the chain's (odeint's nfe leaves its calls out)
     try:
         with warnings.catch_warnings():
             # a failure is raised below, located; odeint's own warning only says to use
@@ -115,6 +119,7 @@ def odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
                 mxstep=ODEINT_MXSTEP,
                 full_output=True,
                 tfirst=True,
+                Dfun=jac,
                 **band,
             )
     except SimulationError:
@@ -137,7 +142,7 @@ def odeint_segment(model, exp, ta, tb, y, seg, atol, rec, stats):
         )
     _check_finite(model, ts, ys)
     stats.steps += int(info["nst"][-1])
-    stats.rhs_evaluations += int(info["nfe"][-1])
+    stats.rhs_evaluations += int(info["nfe"][-1]) + (jac.calls[0] if jac is not None else 0)
     stats.jacobians += int(info["nje"][-1])
     keep = np.isin(ts, seg)
     keep[0] = bool(seg.size and seg[0] == ta)

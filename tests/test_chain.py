@@ -10,6 +10,9 @@
   gives the same derivatives and the drivers' values.
 * BDF with the chain's ``jac`` gives the trace of BDF with ``jac_sparsity`` (scipy's grouped
   columns) far within the tolerance, with fewer rhs evaluations.
+* LSODA (odeint) with the chain's matrix as ``Dfun`` (dense: ODEPACK's LU is dense or banded,
+  and the supply row is dense) gives the trace of LSODA's own finite differences, as close to
+  a reference at rtol 1e-11, in fewer rhs evaluations; the dense assembly is the sparse one's.
 * Small models (fig11, the bank of 2) have no chain: their runs are unchanged.
 """
 
@@ -129,6 +132,48 @@ def test_bdf_with_the_chain_gives_the_jac_sparsity_trace(bank4, monkeypatch):
         assert np.max(np.abs(with_chain[name] - plain[name])) < 1e-10  # of 3 mm
     assert np.max(np.abs(with_chain["line.p"] - plain["line.p"])) < 2.0  # Pa, of 9 MPa
     assert with_chain.stats["rhs_evaluations"] < plain.stats["rhs_evaluations"]
+
+
+def test_dense_assembly_is_the_sparse_one(bank4):
+    """Measured: equal to the last bit at 3 random states (tolerance 1e-14 of the row's
+    largest entry); the dense copy keeps its own call count."""
+    rng = np.random.default_rng(3)
+    scale = nominals(bank4)
+    jac = ChainJacobian(bank4, find_chain(bank4), scale)
+    dense = jac.as_dense()
+    for t in (0.0, 0.4, 1.1):
+        y = bank4.y0 + scale * rng.uniform(-0.3, 0.3, len(scale))
+        a, b = jac(t, y).toarray(), dense(t, y)
+        assert isinstance(b, np.ndarray)
+        rows = np.abs(a).max(axis=1, keepdims=True)
+        assert np.max(np.abs(a - b) / rows) < 1e-14
+    assert jac.calls[0] == dense.calls[0] == 3 * (1 + 5)
+
+
+def test_lsoda_with_the_chain_gives_its_own_jacobians_trace(monkeypatch):
+    """The bank of 4 over 0.3 s, odeint's LSODA at fig11's rtol 1e-8: with the chain's Dfun
+    measured on the same grid, pistons 1.3e-11 m from LSODA's own Jacobian's trace and 1.0e-11 m
+    from an rtol 1e-11 run (as far as that trace is), the line 0.19 Pa apart; rhs evaluations
+    (the chain's included) 6170 vs 7122."""
+    runs = {}
+    for use in (True, False, "reference"):
+        monkeypatch.setattr(chain, "MIN_GAIN", 2.0 if use is True else 1e9)
+        model = bank(4, t_end="0.3")
+        exp = model.diagram.experiment
+        assert exp.solver == "lsoda" and model.zero_crossings is None  # odeint's path
+        opts = integrators.jacobian_options(model, "lsoda", nominals(model))
+        assert (use is True) == isinstance(opts.get("jac"), ChainJacobian)
+        if use == "reference":
+            exp = dataclasses.replace(exp, rtol=1e-11)
+        runs[use] = solve.simulate_python(model, exp)
+    a, b, ref = runs[True], runs[False], runs["reference"]
+    assert np.array_equal(a.t, b.t) and np.array_equal(a.t, ref.t)
+    for k in range(1, 5):
+        name = f"c{k}_piston.x"
+        assert np.max(np.abs(a[name] - b[name])) < 1e-10  # of 1.2 mm
+        assert np.max(np.abs(a[name] - ref[name])) < 1e-10
+    assert np.max(np.abs(a["line.p"] - b["line.p"])) < 2.0  # Pa, of 9 MPa
+    assert a.stats["rhs_evaluations"] < 0.95 * b.stats["rhs_evaluations"]
 
 
 def test_small_models_have_no_chain():
