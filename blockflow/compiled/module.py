@@ -4,13 +4,10 @@ The module's text is a function of the diagram's *structure* (blocks, wiring, no
 parameters); scalar parameters live in the data vector (``codegen``).  It is written once to
 ``cache_dir()/models/m_<key>.py``, where ``key`` hashes the text with the versions of blockflow
 and numba and the sources of the block libraries and of this package: a changed library gives a
-new key, never a stale compiled function.  The text's first line (the diagram's name and file)
-is left out of the key: the same model read from another file or folder (a copy, a temporary
-folder per run) loads the compiled code instead of compiling it again.  numba caches the
-compiled functions beside it (``NUMBA_CACHE_DIR``), so a second process loads machine code
-instead of compiling.  Files are written to a temporary name and renamed into place, so two
-processes sharing the cache never see half a file; a module file is never rewritten (numba's
-cache index checks its time stamp).
+new key, never a stale compiled function.  numba caches the compiled functions beside it
+(``NUMBA_CACHE_DIR``), so a second process loads machine code instead of compiling.  Files are
+written to a temporary name and renamed into place, so two processes sharing the cache never see
+half a file; a module file is never rewritten (numba's cache index checks its time stamp).
 """
 
 from __future__ import annotations
@@ -73,8 +70,7 @@ def model_code(model: Any) -> ModelCode:
         for name, src in zip(SIGNATURES, parts, strict=True)
     )
     text = "\n".join([*_preamble(model, gen), "", "", body, ""])
-    key = _key(text.split("\n", 1)[1])  # the first line says which file: not compiled
-    return ModelCode(text, key, gen, list(f.event_owners), table_blocks, width)
+    return ModelCode(text, _key(text), gen, list(f.event_owners), table_blocks, width)
 
 
 def _preamble(model: Any, gen: NumbaGenerator) -> list[str]:
