@@ -36,7 +36,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -63,23 +62,27 @@ def one_case(n: int, solver: str, t_end: float | None, cold: bool, use_chain: bo
     from cylinder_bank import cylinder_bank
 
     from blockflow import chain, integrators, solve
+    from blockflow.compiled import cache_dir
     from blockflow.diagram import load_diagram
     from blockflow.model import compile_diagram
     from blockflow.sparsity import cached_pattern, column_groups
 
     out: dict = {"n": n, "solver": solver}
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / f"cylinder_bank_{n}.yaml"
-        text = cylinder_bank(n)
-        if t_end is not None:  # in the diagram: the time events are announced up to t_end
-            text = text.replace("t_end: t2", f"t_end: {t_end!r}")
-        path.write_text(text, encoding="utf-8")
-        c0 = time.process_time()
-        d = load_diagram(path)
-        out["load"] = time.process_time() - c0
-        c0 = time.process_time()
-        model = compile_diagram(d)
-        out["compile"] = time.process_time() - c0
+    # a fixed path: the compiled module's cache key includes the diagram's file (its first
+    # line), so a temporary folder per case would make every jit a cold one
+    folder = cache_dir() / "benchmark_scaling"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"cylinder_bank_{n}{'' if t_end is None else f'_{t_end!r}s'}.yaml"
+    text = cylinder_bank(n)
+    if t_end is not None:  # in the diagram: the time events are announced up to t_end
+        text = text.replace("t_end: t2", f"t_end: {t_end!r}")
+    path.write_text(text, encoding="utf-8")
+    c0 = time.process_time()
+    d = load_diagram(path)
+    out["load"] = time.process_time() - c0
+    c0 = time.process_time()
+    model = compile_diagram(d)
+    out["compile"] = time.process_time() - c0
     if not use_chain:
         chain.MIN_GAIN = float("inf")
     found = chain.find_chain(model)
