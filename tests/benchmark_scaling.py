@@ -27,6 +27,11 @@ falls on all cases alike, and the fastest of ``--repeat`` rounds counts.  Per ca
 
 Then one table per solver and the log-log slopes (exponents) of every column against N, over
 N >= 8 (the asymptote) and over all N.  BLAS is held to one thread.
+
+Known artefact: the Python backend's time at a given N depends on the call depth at which the
+generated rhs runs (bank of 32, BDF, 0.1 s: 1.3 s to 12.9 s CPU for 0 .. 9 extra caller frames,
+measured): its frame (thousands of locals) crosses CPython 3.11's 16 kB frame-stack chunk and
+every call allocates and frees a chunk.  This benchmark's BDF at N = 32 shows it.
 """
 
 from __future__ import annotations
