@@ -149,7 +149,7 @@ def test_dense_assembly_is_the_sparse_one(bank4):
         assert isinstance(b, np.ndarray)
         rows = np.abs(a).max(axis=1, keepdims=True)
         assert np.max(np.abs(a - b) / rows) < 1e-14
-    assert jac.calls[0] == dense.calls[0] == 3 * (1 + 5)
+    assert jac.calls[0] == dense.calls[0] == 3 * (1 + 4)  # the base point and 4 groups
 
 
 def test_lsoda_with_the_chain_gives_its_own_jacobians_trace(monkeypatch):
