@@ -82,11 +82,12 @@ def run(
     A run whose trace would hold more than ``max_values`` values (samples x recorded variables;
     default ``blockflow.trace.MAX_TRACE_VALUES``, None: no limit) is refused before it starts.
     ``backend``: ``auto``, ``python`` or ``compiled`` (see ``blockflow.solve.simulate``)."""
+    from .compiled.backend import python_bodies
     from .diagram import Diagram, load_diagram
     from .model import compile_diagram
     from .solve import simulate
 
     d = diagram if isinstance(diagram, Diagram) else load_diagram(diagram, overrides)
-    model = compile_diagram(d)
+    model = compile_diagram(d, inline=python_bodies(d.experiment, backend))
     check_trace_size(model, max_values)
     return simulate(model, backend=backend)

@@ -137,6 +137,7 @@ def _run(job: RunJob) -> RunRecord:
     if planned is not None:
         return planned
     from .cli import expected_names, input_files
+    from .compiled.backend import python_bodies
     from .diagram import load_diagram
     from .metrics import diagram_metrics
     from .model import compile_diagram
@@ -144,13 +145,14 @@ def _run(job: RunJob) -> RunRecord:
     from .trace import check_trace_size
 
     d = load_diagram(job.diagram, job.overrides)
-    model = compile_diagram(d)
+    backend = None if d.experiment.backend else job.backend
+    model = compile_diagram(d, inline=python_bodies(d.experiment, backend))
     check_trace_size(model, job.max_values)
     names = expected_names(model)
     metrics = job.metrics
     if metrics is None:  # this run's windows, from its own globals
         metrics = diagram_metrics(model, names, job.metrics_node, job.label)
-    trace = simulate(model, backend=None if d.experiment.backend else job.backend)
+    trace = simulate(model, backend=backend)
     if job.plans:  # with the diagram's own metrics (a sweep file may add some)
         from . import plan
 
