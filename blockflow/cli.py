@@ -566,8 +566,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--runs-per-task",
         type=int,
         metavar="N",
-        help="Dask: runs one task runs in turn (default 1: each run a task; more for runs "
-        "of a few tens of ms, where Dask's few ms per task show)",
+        help="Dask: runs one task runs in turn (default: 1 below 128 runs, else runs/64 up to "
+        "8: runs of a few tens of ms would otherwise pay Dask's few ms per task)",
     )
     sub.add_parser("blocks", help="list the block library")
     d = sub.add_parser("doc", help="document one block type")

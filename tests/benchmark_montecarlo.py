@@ -1,8 +1,9 @@
 """Benchmark (issue 12): a Monte Carlo of fig11 through a Dask LocalCluster and the local process
 pool, against one run in one warm process.
 
-    python3 tests/benchmark_montecarlo.py       # 1000 runs, compiled: Dask (1 and 8 runs per
-                                                # task) on a LocalCluster, the process pool
+    python3 tests/benchmark_montecarlo.py       # 1000 runs, compiled: Dask (the default runs
+                                                # per task, 8 here, and 1) on a LocalCluster,
+                                                # the process pool
     python3 tests/benchmark_montecarlo.py --runs 200 --backends compiled,python
 
 The design: clearance ``c`` normal 5 um +- 0.5 um, supply ``ps`` uniform 7..9 MPa, load ``pL``
@@ -81,13 +82,16 @@ def _children_cpu() -> float:
 
 def sweep(executor: str, backend: str, workers: int, sweep_path: Path, out: Path) -> dict:
     """One ``blockflow sweep`` in its own process: wall, CPU, the runs' ends, the statuses.
-    ``executor``: ``processes``, ``dask`` or ``dask/K`` (K runs per task)."""
+    ``executor``: ``processes``, ``dask`` (the default runs per task: 8 for 1000 runs) or
+    ``dask/K`` (K runs per task)."""
     cmd = [sys.executable, "-m", "blockflow.cli", "sweep", str(FIG11), "--sweep-file"]
     cmd += [str(sweep_path), "--out", str(out), "--no-traces", "--backend", backend]
     cmd += ["--jobs", str(workers)]
     if executor.startswith("dask"):
-        per_task = executor.partition("/")[2] or "1"
-        cmd += ["--executor", "dask", "--runs-per-task", per_task]
+        cmd += ["--executor", "dask"]
+        per_task = executor.partition("/")[2]
+        if per_task:
+            cmd += ["--runs-per-task", per_task]
     env = {k: v for k, v in os.environ.items() if k != "BLOCKFLOW_BACKEND"}
     t0, c0 = time.perf_counter(), _children_cpu()
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=out.parent)
@@ -116,8 +120,9 @@ def main() -> None:
     p.add_argument("--backends", default="compiled", help="comma-separated: compiled,python")
     p.add_argument(
         "--executors",
-        default="dask,dask/8,processes",
-        help="comma-separated: dask (a run per task), dask/K (K runs per task), processes",
+        default="dask,dask/1,processes",
+        help="comma-separated: dask (the default runs per task), dask/K (K runs per task), "
+        "processes",
     )
     p.add_argument("--repeats", type=int, default=30, help="single runs timed (median)")
     a = p.parse_args()

@@ -474,3 +474,14 @@ def _group_alive(pgid: int) -> bool:
     except ProcessLookupError:
         return False
     return True
+
+
+@pytest.mark.parametrize(
+    ("runs", "size"), [(1, 1), (4, 1), (127, 1), (128, 2), (300, 4), (1000, 8)]
+)
+def test_large_sweeps_batch_their_runs_by_default(runs, size):
+    """Without --runs-per-task: a task per run below 128 runs, then runs/64 up to 8 (the
+    1000-run Monte Carlo: 230 % overhead per run with a task per run, 6.3 % with 8)."""
+    from blockflow.sweep_cli import default_runs_per_task
+
+    assert default_runs_per_task(runs) == size
