@@ -159,7 +159,7 @@ def main() -> None:
             cpu_overhead = (r["cpu"] / a.runs - single_cpu) / single_cpu
             name = "process pool"
             if executor.startswith("dask"):
-                name = f"Dask, {executor.partition('/')[2] or 1}/task"
+                name = f"Dask, {executor.partition('/')[2] or 'default'}/task"
             rows.append(
                 f"{name:<18}{backend:<9}{r['ok']:>5}{r['failed']:>7}{r['wall']:>9.1f}"
                 f"{a.runs / r['wall']:>7.1f}{single:>11.4f}{overhead:>9.1%}{r['first']:>12.1f}"
