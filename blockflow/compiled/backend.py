@@ -61,14 +61,12 @@ def asked_for(exp: Any, backend: str | None = None) -> str:
 def python_bodies(exp: Any, backend: str | None = None) -> bool:
     """Whether ``compile_diagram`` should write the block functions' bodies into the Python
     model's code for a run asked to run on ``backend``: only where the run will be on the Python
-    backend (asked for, or numba not installed).  The bodies make the Python backend about 2x
-    faster and cost ~0.1 s per model (fig11), which a compiled run (it calls the Python functions
-    only at its start) and each run of a compiled sweep would pay for nothing.  A run that
-    falls back (``auto``, a model numba cannot compile) calls the functions instead: the same
-    floats (tests/test_inline_body.py), only slower."""
-    import importlib.util
-
-    return asked_for(exp, backend) == "python" or importlib.util.find_spec("numba") is None
+    backend (asked for, or :func:`unsupported`: a Python-only solver, numba not installed).  The
+    bodies make the Python backend about 2x faster and cost ~0.1 s per model (fig11), which a
+    compiled run (it calls the Python functions only at its start) and each run of a compiled
+    sweep would pay for nothing.  A run that falls back for a block numba cannot compile calls
+    the functions instead: the same floats (tests/test_inline_body.py), only slower."""
+    return asked_for(exp, backend) == "python" or unsupported(None, exp) is not None
 
 
 def choose(model: Any, exp: Any, backend: str | None = None) -> tuple[str, str | None]:
